@@ -1,10 +1,82 @@
-"""hddbench: a fast, reproducible benchmark runner for HDD track-following servo control."""
+"""hddbench: a fast, reproducible benchmark runner for HDD track-following servo control.
 
+The public surface (the CLI is built on the same functions)::
+
+    import hddbench
+    from hddbench.controllers import benchmark_notches, series
+
+    pid = ([72 / 1665, -141.95 / 1665, 70 / 1665], [1.0, -1.0, 0.0])   # num, den in z
+    run = hddbench.evaluate(series(pid, benchmark_notches()), revolutions=200)
+    print(run.table())
+
+Names are imported on first use (PEP 562), so ``import hddbench`` stays light.
+"""
+
+from __future__ import annotations
+
+import importlib
 from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
 
 try:
     __version__ = version("hddbench")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
     __version__ = "0.0.0+unknown"
 
-__all__ = ["__version__"]
+#: public name -> module that defines it
+_LAZY = {
+    "evaluate": "hddbench.api",
+    "design": "hddbench.api",
+    "save_design": "hddbench.api",
+    "load_plant_set": "hddbench.api",
+    "Run": "hddbench.api",
+    "Controller": "hddbench.controllers.base",
+    "HoldSchedule": "hddbench.controllers.base",
+    "HddbenchError": "hddbench.errors",
+    "ConfigError": "hddbench.errors",
+    "DesignError": "hddbench.errors",
+    "SimulationError": "hddbench.errors",
+    "ResultsError": "hddbench.errors",
+}
+#: ``hddbench.run`` is the module hddbench/run.py, callable as :func:`hddbench.api.run`
+_SUBMODULES = ("run", "controllers")
+
+__all__ = [
+    "__version__",
+    "evaluate",
+    "run",
+    "design",
+    "save_design",
+    "load_plant_set",
+    "Run",
+    "Controller",
+    "HoldSchedule",
+    "HddbenchError",
+    "ConfigError",
+    "DesignError",
+    "SimulationError",
+    "ResultsError",
+    "controllers",
+]
+
+if TYPE_CHECKING:  # pragma: no cover
+    from . import controllers
+    from .api import Run, design, evaluate, load_plant_set, save_design
+    from .controllers.base import Controller, HoldSchedule
+    from .errors import ConfigError, DesignError, HddbenchError, ResultsError, SimulationError
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name's module on first access (PEP 562)."""
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module 'hddbench' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

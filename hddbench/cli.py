@@ -70,21 +70,11 @@ def _fmt(v: Any, digits: int = 3) -> str:
 
 
 def print_metrics_table(metrics: dict[str, Any], title: str) -> None:
-    """Cases, mean and worst as a table."""
-    cols = ["nrpe_3sigma", "rpe_pp", "pes_3sigma", "tpe_pp", "position_3sigma"]
-    heads = ["NRPE 3σ", "RPEpp", "PES 3σ", "TPEpp", "pos 3σ"]
-    t = Table(title=title, caption="all figures in %TP")
-    t.add_column("case")
-    t.add_column("stable")
-    for h in heads:
-        t.add_column(h, justify="right")
-    for c in metrics["cases"]:
-        t.add_row(c["label"], _fmt(c["stable"]), *(_fmt(c.get(k)) for k in cols))
+    """Cases, mean and worst as a table (the table of :meth:`hddbench.Run.table`)."""
+    from .api import metrics_table
+
+    console.print(metrics_table(metrics, title))
     s = metrics["summary"]
-    t.add_section()
-    t.add_row("mean", "", *(_fmt(s["mean"].get(k)) for k in cols))
-    t.add_row("worst", "", *(_fmt(s["worst"].get(k)) for k in cols))
-    console.print(t)
     if s["unstable_cases"]:
         err_console.print(
             f"[bold red]unstable on {len(s['unstable_cases'])} case(s):[/] "
@@ -138,8 +128,8 @@ def simulate(
     report: bool = typer.Option(True, "--report/--no-report", help="write figures and report.md"),
 ) -> None:
     """Simulate an experiment on all its cases and seeds; write metrics and PES to a run folder."""
+    from . import api
     from .config import load_experiment
-    from .run import run_experiment, write_run
 
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     if cases:
@@ -153,23 +143,14 @@ def simulate(
         task = bar.add_task(
             f"{cfg.name}: {len(cfg.plants)} cases x {cfg.simulation.seeds} seeds", total=1.0
         )
-        output = run_experiment(cfg, progress=lambda d, n: bar.update(task, completed=d / n))
-    writer = None
-    if report:
-        writer = _report_writer(output)
-    write_run(output, out_dir, force=force, report=writer)
+        result = api.run_config(cfg, progress=lambda d, n: bar.update(task, completed=d / n))
+    result.save(out_dir, force=force, report=report)
     print_metrics_table(
-        output.metrics,
+        result.metrics,
         f"{cfg.name} ({cfg.simulation.revolutions} revolutions, "
-        f"{cfg.simulation.seeds} seed(s), {output.elapsed_s:.2f} s)",
+        f"{cfg.simulation.seeds} seed(s), {result.elapsed_s:.2f} s)",
     )
     console.print(f"wrote {out_dir}")
-
-
-def _report_writer(output: Any) -> Callable[[Path], Any]:
-    from .report import write_report
-
-    return lambda folder: write_report(folder, output)
 
 
 @app.command()
@@ -180,22 +161,11 @@ def design(
     force: bool = typer.Option(False, "--force", help="replace an existing folder"),
 ) -> None:
     """Design a controller; print its summary; write design.json and controller.mat."""
-    from .config import load_controller_file, load_experiment, load_yaml
-    from .plants import load_plant_set
-    from .results import atomic_directory
-    from .run import design_controller, write_design
+    from . import api
 
-    raw = load_yaml(config)
-    if "controller" in raw:
-        cfg = load_experiment(config)
-        spec, plants = cfg.controller, cfg.plants
-    else:
-        spec = load_controller_file(config)
-        plants = load_plant_set(spec.design_plant or "nss-v1")
-    ctrl = design_controller(spec, plants)
+    ctrl, plants = api.design_with_plants(config)
     out_dir = out or Path("results") / f"design-{ctrl.name}"
-    with atomic_directory(out_dir, force) as tmp:
-        rec = write_design(tmp, ctrl, plants)
+    rec = api.save_design(ctrl, out_dir, plants, force=force)
     _print_design(rec)
     console.print(f"wrote {out_dir}/design.json and controller.mat")
 

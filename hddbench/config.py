@@ -36,6 +36,7 @@ __all__ = [
     "RunConfig",
     "load_yaml",
     "load_experiment",
+    "experiment_from_dict",
     "load_controller_file",
     "validate",
     "config_hash",
@@ -358,10 +359,21 @@ def load_experiment(path: Path) -> RunConfig:
         Naming the file, the key and what is allowed.
     """
     path = Path(path)
-    source = str(path)
-    raw = load_yaml(path)
+    return experiment_from_dict(load_yaml(path), str(path), path.parent)
+
+
+def experiment_from_dict(raw: dict[str, Any], source: str, base: Path) -> RunConfig:
+    """Validate an experiment given as a mapping (what an experiment YAML holds).
+
+    ``source`` names it in error messages; files it refers to are relative to ``base``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the source, the key and what is allowed.
+    """
     exp = validate(ExperimentFile, raw, source)
-    base = path.parent
+    base = Path(base)
     plant_selection = exp.plant
     if isinstance(plant_selection, str) and plant_selection.endswith((".yaml", ".yml")):
         ppath = base / plant_selection

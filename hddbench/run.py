@@ -6,7 +6,9 @@ Each stage is a plain function that tests call directly; the CLI only parses and
 from __future__ import annotations
 
 import csv
+import sys
 import time
+import types
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -247,3 +249,19 @@ def write_run(
             ),
         )
     return out_dir
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable: ``hddbench.run(experiment, ...)`` is :func:`hddbench.api.run`.
+
+    The package attribute ``hddbench.run`` is this submodule once it is imported, so the public
+    function of that name is reached by calling the module.
+    """
+
+    def __call__(self, experiment: Any, **kwargs: Any) -> Any:
+        from .api import run
+
+        return run(experiment, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -1,0 +1,649 @@
+"""The public Python API: evaluate a controller, run an experiment, design, save, plot.
+
+The CLI's ``simulate`` and ``design`` commands call these same functions, so a notebook, an
+optimisation loop and ``hddbench simulate`` give bit-identical metrics for the same config and
+seed.  The one path underneath is :func:`hddbench.run.run_experiment` (design, close the loops,
+simulate, evaluate) and :func:`hddbench.run.write_run` (the run folder, written atomically).
+"""
+
+from __future__ import annotations
+
+import copy
+import io
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .errors import ConfigError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .config import RunConfig
+    from .controllers.base import Controller
+    from .plants import PlantSet
+    from .run import RunOutput
+
+__all__ = [
+    "Run",
+    "evaluate",
+    "run",
+    "run_config",
+    "design",
+    "design_with_plants",
+    "save_design",
+    "load_plant_set",
+    "controller_record",
+    "metrics_table",
+    "TABLE_COLUMNS",
+]
+
+#: (metric, column head) of :meth:`Run.table` and the CLI's table; every figure in %TP.
+TABLE_COLUMNS = (
+    ("nrpe_3sigma", "NRPE 3σ"),
+    ("rpe_pp", "RPEpp"),
+    ("pes_3sigma", "PES 3σ"),
+    ("tpe_pp", "TPEpp"),
+    ("position_3sigma", "pos 3σ"),
+)
+
+_API_SOURCE = "hddbench.evaluate()"
+
+
+def load_plant_set(name: str) -> PlantSet:
+    """A named plant set (``nss-v1``: 10 models x loop gains 1.0, 1.1, 0.9 = 30 cases, ...).
+
+    Parameters
+    ----------
+    name : str
+        ``nss-v1``, ``nss-v2``, ``nss-v1-nominal``, ``nss-v2-nominal``, ``cra-2nd-order`` or
+        ``double-integrator`` (``hddbench list`` shows them).
+
+    Returns
+    -------
+    PlantSet
+        The cases in order, with the drive's timing (``.timing.sample_time`` is Ts [s]).
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name, with the closest known one.
+
+    Examples
+    --------
+    >>> import hddbench
+    >>> ps = hddbench.load_plant_set("nss-v1")
+    >>> len(ps), round(ps.timing.sample_time * 1e6, 3)
+    (30, 37.879)
+    """
+    from .plants import load_plant_set as _load
+
+    return _load(name)
+
+
+# ---------------------------------------------------------------------------------- controllers
+def controller_record(ctrl: Controller) -> dict[str, Any]:
+    """A ``kind: discrete`` config that rebuilds ``ctrl`` exactly (its lifted matrices).
+
+    Parameters
+    ----------
+    ctrl : Controller
+
+    Returns
+    -------
+    dict
+        ``{"kind": "discrete", "name": ..., "stage1": {"A", "B", "C", "D", "hold_segments"}}``;
+        floats round-trip exactly through YAML and JSON.
+    """
+    stage1: dict[str, Any] = {"D": ctrl.D.tolist()}
+    if ctrl.order:
+        stage1 = {
+            "A": ctrl.A.tolist(),
+            "B": ctrl.B[:, 0].tolist(),
+            "C": ctrl.C.tolist(),
+            "D": ctrl.D.tolist(),
+        }
+    stage1["hold_segments"] = list(ctrl.hold.segments)
+    return {"kind": "discrete", "name": ctrl.name, "stage1": stage1}
+
+
+def _is_config(obj: Any) -> bool:
+    """A controller config: a mapping with ``kind`` or a path to a YAML file."""
+    if isinstance(obj, dict):
+        return True
+    if isinstance(obj, Path):
+        return True
+    return isinstance(obj, str) and obj.endswith((".yaml", ".yml"))
+
+
+def _controller_spec(data: dict[str, Any], source: str) -> Any:
+    from .config import _controller_spec as spec_of
+
+    return spec_of(data, source, "controller.")
+
+
+# ---------------------------------------------------------------------------------- the run
+class Run:
+    """The outcome of :func:`evaluate` or :func:`run`: metrics as plain Python data, and more.
+
+    Attributes
+    ----------
+    name : str
+        Experiment name.
+    cases : list of dict
+        Per case: ``index``, ``label``, ``model``, ``loop_gain``, ``stable``,
+        ``spectral_radius`` and every figure (``nrpe_3sigma``, ``rpe_pp``, ``pes_3sigma``,
+        ``tpe_pp``, ``position_3sigma`` in %TP; with the analysis also ``gain_margin_db``,
+        ``phase_margin_deg``, ``bandwidth_hz`` ...); ``None`` for an unstable case.
+    summary : dict
+        ``mean``, ``worst``, ``worst_case`` (figure -> value or label), ``stable_cases``,
+        ``unstable_cases``.
+    metrics : dict
+        What ``metrics.json`` of the run folder holds (cases, summary, units, seeds).
+    controller : Controller
+        The controller that was simulated.
+    config : dict
+        The resolved experiment (what ``config.yaml`` of the run folder holds).
+    elapsed_s : float
+        Wall time of the design, simulation and evaluation [s].
+    """
+
+    def __init__(self, output: RunOutput):
+        self._output = output
+
+    # ----------------------------------------------------------------------------- data
+    @property
+    def name(self) -> str:
+        """Experiment name."""
+        return self._output.config.name
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """A copy of the metrics (``metrics.json``)."""
+        return copy.deepcopy(self._output.metrics)
+
+    @property
+    def cases(self) -> list[dict[str, Any]]:
+        """Per-case figures (a copy)."""
+        return copy.deepcopy(self._output.metrics["cases"])
+
+    @property
+    def summary(self) -> dict[str, Any]:
+        """Mean and worst over the stable cases (a copy)."""
+        return copy.deepcopy(self._output.metrics["summary"])
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every figure."""
+        return dict(self._output.metrics["units"])
+
+    @property
+    def stable(self) -> list[bool]:
+        """Schur stability of the lifted loop, per case."""
+        return [bool(c["stable"]) for c in self._output.metrics["cases"]]
+
+    @property
+    def controller(self) -> Controller:
+        """The controller that was simulated."""
+        return self._output.controller
+
+    @property
+    def plants(self) -> PlantSet:
+        """The plant set (the cases)."""
+        return self._output.config.plants
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The resolved experiment as plain data."""
+        return self._output.config.resolved()
+
+    @property
+    def elapsed_s(self) -> float:
+        """Wall time of the run [s]."""
+        return self._output.elapsed_s
+
+    @property
+    def output(self) -> RunOutput:
+        """Everything the run produced (PES arrays, closed loops, analysis), for experts."""
+        return self._output
+
+    def __repr__(self) -> str:
+        s = self._output.metrics["summary"]
+        mean = s["mean"].get("nrpe_3sigma")
+        worst = s["worst"].get("nrpe_3sigma")
+        fig = "-" if mean is None else f"{mean:.3f} / {worst:.3f}"
+        return (
+            f"<hddbench.Run '{self.name}': {len(self.stable)} cases, {s['stable_cases']} stable, "
+            f"NRPE 3σ mean / worst {fig} %TP>"
+        )
+
+    # ----------------------------------------------------------------------------- views
+    def table(self, title: str | None = None, width: int = 100) -> str:
+        """The CLI's table (cases, mean, worst; every figure in %TP) as plain text.
+
+        Parameters
+        ----------
+        title : str, optional
+            Default: the experiment name, revolutions and seeds.
+        width : int
+            Characters per line.
+        """
+        from rich.console import Console
+
+        buf = io.StringIO()
+        console = Console(file=buf, width=width, color_system=None, force_terminal=False)
+        console.print(metrics_table(self._output.metrics, title or self._title()))
+        return buf.getvalue()
+
+    def _title(self) -> str:
+        sim = self._output.config.simulation
+        return f"{self.name} ({sim.revolutions} revolutions, {sim.seeds} seed(s))"
+
+    def to_pandas(self) -> Any:
+        """Per-case figures as a ``pandas.DataFrame`` indexed by case label.
+
+        Raises
+        ------
+        ImportError
+            Without pandas: install the extra, ``pip install 'hddbench[pandas]'``.
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError(
+                "Run.to_pandas() needs pandas, an optional dependency of hddbench: "
+                "pip install 'hddbench[pandas]'"
+            ) from None
+        frame = pd.DataFrame(self.cases)
+        return frame.set_index("label")
+
+    # ----------------------------------------------------------------------------- files
+    def save(self, folder: str | Path, *, force: bool = False, report: bool | None = None) -> Path:
+        """Write the run folder, exactly as ``hddbench simulate`` does (complete or absent).
+
+        Parameters
+        ----------
+        folder : path
+            The run folder to create.
+        force : bool
+            Replace an existing folder (otherwise that is an error and nothing is written).
+        report : bool, optional
+            Write the figures and ``report.md`` (default: when the run has its loop analysis,
+            i.e. it was not evaluated with ``analyse=False``).
+
+        Returns
+        -------
+        Path
+            ``folder``.
+
+        Raises
+        ------
+        ResultsError
+            ``folder`` exists and ``force`` is False.
+        ConfigError
+            ``report=True`` for a run without its loop analysis.
+        """
+        from .run import write_run
+
+        have = self._output.analysis is not None
+        if report and not have:
+            raise ConfigError(
+                "the report needs the loop analysis: evaluate with analyse=True, or save with "
+                "report=False",
+                "Run.save",
+                "report",
+            )
+        out = self._output
+
+        def writer(tmp: Path) -> None:
+            from .report import write_report
+
+            write_report(tmp, out)
+
+        want = have if report is None else report
+        return write_run(out, Path(folder), force=force, report=writer if want else None)
+
+
+def metrics_table(metrics: dict[str, Any], title: str) -> Any:
+    """The cases, mean and worst of ``metrics`` as a ``rich.table.Table`` (figures in %TP)."""
+    from rich.table import Table
+
+    t = Table(title=title, caption="all figures in %TP")
+    t.add_column("case")
+    t.add_column("stable")
+    for _, head in TABLE_COLUMNS:
+        t.add_column(head, justify="right")
+    cols = [k for k, _ in TABLE_COLUMNS]
+    for c in metrics["cases"]:
+        t.add_row(c["label"], _fmt(c["stable"]), *(_fmt(c.get(k)) for k in cols))
+    s = metrics["summary"]
+    t.add_section()
+    t.add_row("mean", "", *(_fmt(s["mean"].get(k)) for k in cols))
+    t.add_row("worst", "", *(_fmt(s["worst"].get(k)) for k in cols))
+    return t
+
+
+def _fmt(v: Any, digits: int = 3) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}"
+    return str(v)
+
+
+# ---------------------------------------------------------------------------------- running
+def run_config(
+    cfg: RunConfig,
+    *,
+    controller: Controller | None = None,
+    analyse: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> Run:
+    """Run a validated :class:`~hddbench.config.RunConfig` (what :func:`run` ends in).
+
+    ``controller`` replaces the config's design (it must be what the config describes).
+    """
+    from threadpoolctl import threadpool_limits
+
+    from .run import run_experiment
+
+    # One BLAS thread, as the CLI runs: the loop's matrices are small, and the same setting
+    # for every caller keeps API and CLI results bit-identical.
+    with threadpool_limits(limits=1, user_api="blas"):
+        out = run_experiment(cfg, controller=controller, progress=progress, analyse=analyse)
+    return Run(out)
+
+
+def _cases_spec(cases: Sequence[int] | str | None) -> str | None:
+    if cases is None:
+        return None
+    if isinstance(cases, str):
+        return cases
+    if isinstance(cases, int):
+        return str(cases)
+    return ",".join(str(int(c)) for c in cases)
+
+
+def run(
+    experiment: str | Path | dict[str, Any],
+    *,
+    revolutions: int | None = None,
+    seeds: int | None = None,
+    cases: Sequence[int] | str | None = None,
+    analyse: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+) -> Run:
+    """Run an experiment (what ``hddbench simulate EXPERIMENT.yaml`` computes).
+
+    Parameters
+    ----------
+    experiment : path or dict
+        An experiment YAML, or the same content as a mapping (files it names are relative to
+        the current directory).
+    revolutions, seeds : int, optional
+        Override the experiment's ``simulation`` settings (``--revolutions``, ``--seeds``).
+    cases : list of int or str, optional
+        A subset of the cases: 0-based indices, or ``"0,3,7-9"`` / ``"m01"`` as ``--cases``.
+    analyse : bool
+        Add the loop analysis (margins, S/T, PSDs): needed for the report and the figures.
+    progress : callable, optional
+        ``progress(done, total)`` while simulating.
+
+    Returns
+    -------
+    Run
+
+    Raises
+    ------
+    ConfigError
+        A config error naming the file (or ``experiment``), the key and what is allowed.
+    DesignError
+        The designer failed.
+
+    Examples
+    --------
+    >>> import hddbench
+    >>> r = hddbench.run("configs/experiments/nss-v1-demo.yaml", revolutions=20, cases=[0],
+    ...                  analyse=False)
+    >>> r.stable
+    [True]
+    """
+    from .config import experiment_from_dict, load_experiment
+
+    if isinstance(experiment, dict):
+        cfg = experiment_from_dict(experiment, "experiment", Path.cwd())
+    elif isinstance(experiment, (str, Path)):
+        cfg = load_experiment(Path(experiment))
+    else:
+        raise ConfigError(
+            f"an experiment is a YAML path or a mapping, got {type(experiment).__name__}",
+            "hddbench.run()",
+        )
+    cfg = cfg.with_simulation(revolutions=revolutions, seeds=seeds)
+    spec = _cases_spec(cases)
+    if spec:
+        cfg = cfg.with_cases(spec)
+    return run_config(cfg, analyse=analyse, progress=progress)
+
+
+def evaluate(
+    controller: Any,
+    plant: str | dict[str, Any] = "nss-v1",
+    disturbances: str | dict[str, Any] = "nss",
+    revolutions: int = 1000,
+    seeds: int = 1,
+    cases: Sequence[int] | str | None = None,
+    analyse: bool = True,
+    *,
+    seed: int = 0,
+    intersample_points: int = 8,
+    method: str | None = None,
+    name: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Run:
+    """Evaluate a controller on a plant set with the benchmark's disturbances.
+
+    Parameters
+    ----------
+    controller : controller-like or config
+        A :class:`~hddbench.controllers.Controller`; a python-control ``TransferFunction`` or
+        ``StateSpace`` (discrete at the plant's Ts, or continuous with ``method``); a scipy
+        ``dlti``; ``(num, den)`` or ``(A, B, C, D)`` at Ts; ``hddbench.controllers.series(pid,
+        hddbench.controllers.benchmark_notches())``; or a controller config (a mapping with
+        ``kind``, or a controller YAML path), which is designed on the plant set.
+    plant : str or dict
+        A plant set name (``nss-v1``: 30 cases), a plant file (``.yaml``), or a selection
+        ``{"set": "nss-v1", "cases": [0, 1], "loop_gains": [1.0]}``.
+    disturbances : str or dict
+        ``"nss"`` (the benchmark's), ``"none"``, a disturbance YAML, a mapping of source
+        settings, or ``{"replay": "recording.npz"}``.
+    revolutions : int
+        Revolutions to simulate (220 samples each); the first 10 ms are not evaluated.
+    seeds : int
+        Number of seeds ``seed, seed + 1, ...``.
+    cases : list of int or str, optional
+        A subset of the cases (0-based indices, or ``"0,3,7-9"`` / ``"m01"``).
+    analyse : bool
+        Add the loop analysis (margins, S/T, PSDs); ``False`` is faster (for optimisation
+        loops) and gives the same PES figures.
+    seed : int
+        First seed.
+    intersample_points : int
+        Head-position grid points per Ts for ``position_3sigma``.
+    method : str, optional
+        Discretisation of a continuous controller (``"zoh"``, ``"tustin"``, ``"matched"``...).
+    name : str, optional
+        Experiment name (default ``evaluate-<controller name>``).
+    progress : callable, optional
+        ``progress(done, total)`` while simulating.
+
+    Returns
+    -------
+    Run
+        Per-case metrics and summary, ``table()``, ``to_pandas()``, ``save(dir)``, figures.
+
+    Raises
+    ------
+    ConfigError
+        The controller cannot be used (MIMO, improper, ``dt`` differs from Ts, continuous
+        without ``method``) or a setting is invalid.
+
+    Examples
+    --------
+    >>> import hddbench
+    >>> from hddbench.controllers import benchmark_notches, series
+    >>> pid = ([72 / 1665, -141.95 / 1665, 70 / 1665], [1.0, -1.0, 0.0])
+    >>> r = hddbench.evaluate(series(pid, benchmark_notches()), revolutions=20, cases=[0],
+    ...                       analyse=False)
+    >>> r.cases[0]["stable"]
+    True
+    """
+    from .config import experiment_from_dict
+
+    sim = {
+        "revolutions": revolutions,
+        "seeds": seeds,
+        "seed": seed,
+        "intersample_points": intersample_points,
+    }
+    given_config = _is_config(controller)
+    placeholder: Any = (
+        controller if given_config else {"kind": "discrete", "stage1": {"D": 0.0}}
+    )
+    if isinstance(placeholder, Path):
+        placeholder = str(placeholder)
+    exp = {
+        "name": name or "evaluate",
+        "plant": plant,
+        "disturbances": disturbances,
+        "controller": placeholder,
+        "simulation": sim,
+    }
+    cfg = experiment_from_dict(exp, _API_SOURCE, Path.cwd())
+    ctrl: Controller | None = None
+    if not given_config:
+        from .controllers.interop import as_controller
+
+        ctrl = as_controller(controller, cfg.plants.timing.sample_time, method)
+        cfg = replace(cfg, controller=_controller_spec(controller_record(ctrl), _API_SOURCE))
+    if name is None:
+        label = ctrl.name if ctrl is not None else cfg.controller.config.name
+        cfg = replace(cfg, name=f"evaluate-{label}")
+    spec = _cases_spec(cases)
+    if spec:
+        cfg = cfg.with_cases(spec)
+    return run_config(cfg, controller=ctrl, analyse=analyse, progress=progress)
+
+
+# ---------------------------------------------------------------------------------- design
+def _load_config(config: str | Path | dict[str, Any]) -> tuple[dict[str, Any], str, Path]:
+    from .config import load_yaml
+
+    if isinstance(config, dict):
+        return dict(config), "controller config", Path.cwd()
+    path = Path(config)
+    return load_yaml(path), str(path), path.parent
+
+
+def design_with_plants(
+    controller_config: str | Path | dict[str, Any],
+    plant: str | dict[str, Any] | None = None,
+) -> tuple[Controller, PlantSet]:
+    """:func:`design`, also returning the plant set its stability is reported on.
+
+    An experiment (a mapping or YAML with a ``controller`` key) gives its controller and its
+    plant set; a controller config is designed on ``plant``, else its own ``plant:`` key, else
+    ``nss-v1``.
+    """
+    from .config import _controller_spec as spec_of
+    from .config import experiment_from_dict, resolve_plant_set
+    from .run import design_controller
+
+    raw, source, base = _load_config(controller_config)
+    if "controller" in raw:
+        cfg = experiment_from_dict(raw, source, base)
+        spec, plants = cfg.controller, cfg.plants
+        if plant is not None:
+            plants = _plant_set(plant, source)
+    else:
+        spec = spec_of(raw, source, "")
+        if plant is not None:
+            plants = _plant_set(plant, source)
+            spec = replace(spec, design_plant=None)
+        else:
+            plants = resolve_plant_set(spec.design_plant or "nss-v1", source, "plant")
+    return design_controller(spec, plants), plants
+
+
+def _plant_set(plant: str | dict[str, Any], source: str) -> PlantSet:
+    from .config import PlantSelection, resolve_plant_set, validate
+
+    if isinstance(plant, dict):
+        return resolve_plant_set(validate(PlantSelection, plant, source, "plant"), source)
+    return resolve_plant_set(plant, source)
+
+
+def design(
+    controller_config: str | Path | dict[str, Any],
+    plant: str | dict[str, Any] | None = None,
+) -> Controller:
+    """Run a designer (what ``hddbench design CONFIG.yaml`` computes).
+
+    Parameters
+    ----------
+    controller_config : path or dict
+        A controller YAML or mapping (``kind: cra-pid`` / ``sdhinf`` / ``discrete`` and that
+        kind's keys), or an experiment whose controller is designed.
+    plant : str or dict, optional
+        The plant set to design on (a name or a selection mapping); default the config's
+        ``plant:`` key, else the experiment's plant set, else ``nss-v1``.
+
+    Returns
+    -------
+    Controller
+        ``.info`` holds the designer's record (gains, gamma ...); ``.to_control()`` gives the
+        python-control object.
+
+    Raises
+    ------
+    ConfigError
+        An invalid config.
+    DesignError
+        The design failed (infeasible gamma, rank condition ...), with the reason.
+
+    Examples
+    --------
+    >>> import hddbench
+    >>> c = hddbench.design("configs/controllers/cra-pid-k1.yaml")
+    >>> f"{c.info['parameters']['Kp']:.4e}"
+    '8.1336e-04'
+    """
+    return design_with_plants(controller_config, plant)[0]
+
+
+def save_design(
+    controller: Controller, folder: str | Path, plants: PlantSet, *, force: bool = False
+) -> dict[str, Any]:
+    """Write ``design.json`` and ``controller.mat`` into ``folder`` (complete or absent).
+
+    Parameters
+    ----------
+    controller : Controller
+    folder : path
+    plants : PlantSet
+        The cases whose closed-loop stability ``design.json`` records.
+    force : bool
+        Replace an existing folder.
+
+    Returns
+    -------
+    dict
+        The ``design.json`` record.
+    """
+    from .results import atomic_directory
+    from .run import write_design
+
+    with atomic_directory(Path(folder), force) as tmp:
+        rec = write_design(tmp, controller, plants)
+    return rec

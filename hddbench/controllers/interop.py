@@ -1,0 +1,373 @@
+"""Controllers from where users have them: python-control, scipy, coefficients, ``.mat`` files.
+
+:func:`as_controller` turns any of these into the one :class:`~hddbench.controllers.Controller`
+type at the plant's sample time Ts:
+
+- a python-control ``TransferFunction`` or ``StateSpace``: discrete with ``dt == Ts`` (or
+  ``dt=True``, unspecified), or continuous when ``method=`` says how to discretise it
+  (``"zoh"``, ``"tustin"``, ``"matched"``, ... as ``control.sample_system``);
+- a scipy ``dlti`` (``TransferFunction``/``StateSpace``/``ZerosPolesGain`` with ``dt``), or a
+  continuous ``lti`` with ``method=`` (``scipy.signal.cont2discrete``'s methods);
+- ``(num, den)`` or ``(A, B, C, D)``, optionally with ``dt`` last (scipy's system tuples);
+- an existing :class:`Controller` (checked against Ts);
+- :func:`series` of one of those and a :class:`Stage` at Ts/m, such as
+  :func:`benchmark_notches`, the benchmark's four notches at Ts/2 (its ``sys_C2``).
+
+Every controller is SISO: input ``e = -PES`` [track], output the plant-input current [A].
+Anything else (MIMO, an improper transfer function, a wrong ``dt``, a continuous system without
+``method``) raises :class:`~hddbench.errors.ConfigError` with the reason.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ConfigError
+from .base import Controller, tf_to_ss
+from .baseline import benchmark_notch_stage
+
+__all__ = [
+    "Stage",
+    "Series",
+    "as_controller",
+    "as_stage",
+    "benchmark_notches",
+    "series",
+    "system_matrices",
+]
+
+Matrices = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+#: Relative tolerance when comparing a system's dt with the plant's Ts.
+DT_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Stage:
+    """A SISO discrete stage that runs at ``Ts / rate_multiple`` behind the controller.
+
+    The benchmark's ``sys_C2``: it samples the controller's held output at the start of each of
+    its periods and holds its own output for ``Ts / rate_multiple``
+    (:meth:`Controller.followed_by`).
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        State space at ``Ts / rate_multiple``; ``B`` a column, ``C`` and ``D`` one row.
+    rate_multiple : int
+        m: the stage runs m times per Ts.
+    name : str
+        Display name.
+    """
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
+    rate_multiple: int = 2
+    name: str = "stage"
+
+    def matrices(self) -> Matrices:
+        """``(A, B, C, D)``."""
+        return self.A, self.B, self.C, self.D
+
+
+@dataclass(frozen=True)
+class Series:
+    """A controller followed by stages at faster rates (built by :func:`series`)."""
+
+    first: Any
+    stages: tuple[Stage, ...]
+
+
+def benchmark_notches() -> Stage:
+    """The benchmark's notch stage: four notches (4.1, 8.2, 12.3, 5 kHz) in series at Ts/2.
+
+    BENCHMARK.md "The loop" (``sys_C2``); the same coefficients as the example controller's
+    ``stage2`` in ``configs/controllers/nss-demo-pid-notch.yaml``.
+
+    Returns
+    -------
+    Stage
+        8 states, ``rate_multiple = 2``.
+
+    Examples
+    --------
+    >>> from hddbench.controllers import benchmark_notches
+    >>> benchmark_notches().A.shape
+    (8, 8)
+    """
+    A, B, C, D = benchmark_notch_stage()
+    return Stage(A, B, C, D, 2, "nss-notches")
+
+
+def series(first: Any, *stages: Stage) -> Series:
+    """``first`` (any form :func:`as_controller` accepts) followed by ``stages`` in order.
+
+    Parameters
+    ----------
+    first : controller-like
+        The stage at Ts (e.g. a user's PID as ``control.tf(num, den, Ts)`` or ``(num, den)``).
+    *stages : Stage
+        Stages at Ts/m behind it, e.g. :func:`benchmark_notches`.
+
+    Returns
+    -------
+    Series
+        Converted with the plant's Ts by :func:`as_controller` (``hddbench.evaluate`` does it).
+
+    Examples
+    --------
+    >>> from hddbench.controllers import benchmark_notches, series
+    >>> pid = ([0.0432, -0.0853, 0.0420], [1.0, -1.0, 0.0])
+    >>> series(pid, benchmark_notches()).stages[0].rate_multiple
+    2
+    """
+    for s in stages:
+        if not isinstance(s, Stage):
+            raise ConfigError(
+                f"series(): stages after the first must be Stage objects (e.g. "
+                f"benchmark_notches() or as_stage(system, rate_multiple)), got {type(s).__name__}"
+            )
+    return Series(first, tuple(stages))
+
+
+# ---------------------------------------------------------------------------------- helpers
+def _check_dt(dt: Any, sample_time: float, what: str) -> None:
+    if dt is None or dt is True:
+        return
+    if not np.isclose(float(dt), sample_time, rtol=DT_RTOL, atol=0.0):
+        raise ConfigError(
+            f"{what} has dt = {float(dt):.10g} s but the plant samples at Ts = "
+            f"{sample_time:.10g} s; a discrete controller must run at the plant's Ts "
+            f"(re-discretise it at Ts = {sample_time:.10g} s)"
+        )
+
+
+def _continuous_refused(what: str, sample_time: float) -> ConfigError:
+    return ConfigError(
+        f"{what} is continuous-time; discretise it at Ts = {sample_time:.10g} s first "
+        f"(e.g. control.sample_system(sys, {sample_time:.10g}, method='tustin')) or pass "
+        "method='zoh' / 'tustin' / 'matched' to discretise it here"
+    )
+
+
+def _siso_matrices(A: Any, B: Any, C: Any, D: Any, what: str) -> Matrices:
+    A = np.atleast_2d(np.asarray(A, float))
+    n = A.shape[0] if A.size else 0
+    A = A.reshape(n, n)
+    B = np.asarray(B, float)
+    C = np.asarray(C, float)
+    D = np.atleast_2d(np.asarray(D, float))
+    B = B.reshape(n, -1) if n else B.reshape(0, max(D.shape[1], 1))
+    C = C.reshape(-1, n) if n else C.reshape(max(D.shape[0], 1), 0)
+    ins, outs = B.shape[1], C.shape[0]
+    if (ins, outs) != (1, 1) or D.shape != (1, 1):
+        raise ConfigError(
+            f"{what} has {max(ins, D.shape[1])} input(s) and {max(outs, D.shape[0])} output(s); "
+            "hddbench controllers are SISO (input e = -PES, output the actuator current); "
+            "pass one channel, e.g. sys[0, 0]"
+        )
+    return A, B, C, D
+
+
+def _tf_matrices(num: Any, den: Any, what: str) -> Matrices:
+    num_a = np.asarray(num, float)
+    den_a = np.asarray(den, float)
+    if num_a.ndim > 1 or den_a.ndim > 1:
+        if num_a.ndim > 1 and num_a.shape[0] > 1:
+            raise ConfigError(
+                f"{what} has {num_a.shape[0]} outputs; hddbench controllers are SISO "
+                "(input e = -PES, output the actuator current)"
+            )
+        num_a, den_a = num_a.reshape(-1), den_a.reshape(-1)
+    try:
+        return tf_to_ss(num_a, den_a)
+    except ConfigError as exc:
+        raise ConfigError(f"{what}: {exc.detail}") from None
+
+
+def _from_python_control(sys: Any, sample_time: float, method: str | None) -> Matrices:
+    import control
+
+    what = f"python-control {type(sys).__name__}"
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise ConfigError(
+            f"{what} has {sys.ninputs} input(s) and {sys.noutputs} output(s); hddbench "
+            "controllers are SISO (input e = -PES, output the actuator current); pass one "
+            "channel, e.g. sys[0, 0]"
+        )
+    if control.isctime(sys, strict=True):
+        if method is None:
+            raise _continuous_refused(what, sample_time)
+        sys = control.sample_system(sys, sample_time, method=method)
+    else:
+        _check_dt(sys.dt, sample_time, what)
+    if isinstance(sys, control.TransferFunction):
+        return _tf_matrices(sys.num[0][0], sys.den[0][0], what)
+    return _siso_matrices(sys.A, sys.B, sys.C, sys.D, what)
+
+
+def _from_scipy(sys: Any, sample_time: float, method: str | None) -> Matrices:
+    from scipy import signal
+
+    what = f"scipy.signal {type(sys).__name__}"
+    if sys.dt is None:  # continuous lti
+        if method is None:
+            raise _continuous_refused(what, sample_time)
+        sys = sys.to_discrete(sample_time, method=method)
+    else:
+        _check_dt(sys.dt, sample_time, what)
+    if isinstance(sys, signal.TransferFunction):
+        return _tf_matrices(sys.num, sys.den, what)
+    ss = sys.to_ss()
+    return _siso_matrices(ss.A, ss.B, ss.C, ss.D, what)
+
+
+def _from_tuple(sys: tuple[Any, ...] | list[Any], sample_time: float) -> Matrices:
+    n = len(sys)
+    if n in (3, 5):
+        _check_dt(sys[-1], sample_time, f"the {n}-tuple system")
+        sys = sys[:-1]
+        n -= 1
+    if n == 2:
+        return _tf_matrices(sys[0], sys[1], "(num, den)")
+    if n == 4:
+        return _siso_matrices(sys[0], sys[1], sys[2], sys[3], "(A, B, C, D)")
+    raise ConfigError(
+        f"a controller tuple must be (num, den) or (A, B, C, D), optionally with dt last; got "
+        f"{n} elements"
+    )
+
+
+def _is_python_control(obj: Any) -> bool:
+    mod = type(obj).__module__ or ""
+    return mod.split(".")[0] == "control" and hasattr(obj, "ninputs")
+
+
+def _is_scipy_lti(obj: Any) -> bool:
+    mod = type(obj).__module__ or ""
+    return mod.startswith("scipy.signal") and hasattr(obj, "dt") and hasattr(obj, "to_ss")
+
+
+def system_matrices(sys: Any, sample_time: float, method: str | None = None) -> Matrices:
+    """``(A, B, C, D)`` at ``sample_time`` of a SISO system in any accepted form.
+
+    Parameters
+    ----------
+    sys : python-control LTI, scipy (d)lti, (num, den) or (A, B, C, D)
+        Optionally with ``dt`` last in a tuple.
+    sample_time : float
+        The rate the system must run at [s].
+    method : str, optional
+        Discretisation of a continuous system.
+
+    Raises
+    ------
+    ConfigError
+        MIMO, improper, wrong dt, continuous without ``method``, or an unknown type.
+    """
+    if _is_python_control(sys):
+        return _from_python_control(sys, sample_time, method)
+    if _is_scipy_lti(sys):
+        return _from_scipy(sys, sample_time, method)
+    if isinstance(sys, (tuple, list)):
+        return _from_tuple(sys, sample_time)
+    raise ConfigError(
+        f"cannot use a {type(sys).__name__} as a controller: give a python-control "
+        "TransferFunction/StateSpace, a scipy dlti, (num, den), (A, B, C, D), a Controller, "
+        "hddbench.controllers.series(...), or a controller config (mapping or YAML path)"
+    )
+
+
+def as_stage(
+    sys: Any, rate_multiple: int = 2, sample_time: float | None = None, name: str = "stage"
+) -> Stage:
+    """A :class:`Stage` at ``Ts / rate_multiple`` from any SISO form.
+
+    Parameters
+    ----------
+    sys : python-control LTI, scipy dlti, (num, den) or (A, B, C, D)
+        Discrete at ``Ts / rate_multiple``.
+    rate_multiple : int
+        m >= 1.
+    sample_time : float, optional
+        The plant's Ts [s]: a system's ``dt`` is checked against ``Ts / m``.  Without it the
+        system's own ``dt`` is taken as is (a continuous system then needs it).
+    name : str
+        Display name.
+
+    Raises
+    ------
+    ConfigError
+        As :func:`as_controller`.
+    """
+    m = int(rate_multiple)
+    if m < 1 or m != rate_multiple:
+        raise ConfigError(f"rate_multiple must be an integer >= 1, got {rate_multiple}")
+    if isinstance(sys, Stage):
+        return sys
+    if sample_time is not None:
+        stage_dt = sample_time / m
+    else:
+        dt = getattr(sys, "dt", None)
+        if isinstance(dt, bool) or dt is None or dt == 0:
+            if _is_python_control(sys) or _is_scipy_lti(sys):
+                raise ConfigError("as_stage(): give sample_time (the plant's Ts) for this system")
+            # a tuple: its dt (last of 3 or 5 elements) or, without one, nothing to check
+            has_dt = isinstance(sys, (tuple, list)) and len(sys) in (3, 5)
+            stage_dt = float(sys[-1]) if has_dt else 1.0
+        else:
+            stage_dt = float(dt)
+    A, B, C, D = system_matrices(sys, stage_dt)
+    return Stage(A, B, C, D, m, name)
+
+
+def as_controller(
+    controller: Any, sample_time: float, method: str | None = None, name: str | None = None
+) -> Controller:
+    """The :class:`Controller` at ``sample_time`` for any accepted form (module docstring).
+
+    Parameters
+    ----------
+    controller : Controller, Series, python-control LTI, scipy (d)lti, tuple
+        The controller.
+    sample_time : float
+        The plant's Ts [s].
+    method : str, optional
+        How to discretise a continuous system (python-control's / scipy's method names).
+    name : str, optional
+        Display name (default: the system's name, or ``"controller"``).
+
+    Returns
+    -------
+    Controller
+        Single-rate (ZOH at Ts), or lifted to Ts with m output segments behind a stage.
+
+    Raises
+    ------
+    ConfigError
+        With the reason (MIMO, improper, dt differs from Ts, continuous without ``method``).
+    """
+    if isinstance(controller, Controller):
+        if not np.isclose(controller.sample_time, sample_time, rtol=DT_RTOL, atol=0.0):
+            raise ConfigError(
+                f"controller '{controller.name}' runs at Ts = {controller.sample_time:.10g} s but "
+                f"the plant samples at Ts = {sample_time:.10g} s"
+            )
+        return controller
+    if isinstance(controller, Series):
+        ctrl = as_controller(controller.first, sample_time, method, name)
+        for st in controller.stages:
+            ctrl = ctrl.followed_by(*st.matrices(), st.rate_multiple)
+        return ctrl
+    if isinstance(controller, Stage):
+        raise ConfigError(
+            "a Stage runs behind a controller: use hddbench.controllers.series(pid, stage)"
+        )
+    A, B, C, D = system_matrices(controller, sample_time, method)
+    return Controller.single_rate(A, B, C, D, sample_time, name=name or "controller")
