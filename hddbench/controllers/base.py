@@ -238,6 +238,25 @@ class Controller:
 
         return control.ss(self.A, self.B, self.C, self.D, self.sample_time)
 
+    def to_control(self) -> Any:
+        """The controller as a python-control ``StateSpace`` at Ts (input e = -PES [track]).
+
+        A single-rate controller gives its SISO system ``(A, B, C, D, Ts)``.  A multirate one
+        (r hold segments, e.g. the benchmark's Ts/2 notch stage) gives its *lifted* LTI system
+        at Ts: one input, r outputs, output ``i`` is the current [A] held on segment ``i``
+        (``hold.segments``); the same matrices as ``controller.mat``.
+
+        Examples
+        --------
+        >>> from hddbench.controllers import Controller
+        >>> c = Controller.from_transfer_function([0.5, -0.4], [1.0, -1.0], 1e-4)
+        >>> c.to_control().dt
+        0.0001
+        """
+        import control
+
+        return control.ss(self.A, self.B, self.C, self.D, self.sample_time, name=self.name)
+
     def single_rate_equivalent(self) -> Any:
         """Single-rate python-control system whose output is the hold-weighted mean of the rows.
 
