@@ -69,6 +69,7 @@ __all__ = [
     "RunAnalysis",
     "ANALYSIS_METRICS",
     "loop_transfer",
+    "path_only",
     "loop_outputs",
     "closed_loop_response",
     "stability_margins",
@@ -191,8 +192,14 @@ class DiscreteResponse:
         return out
 
 
-def loop_transfer(plant: Plant, controller: Controller, timing: Timing) -> DiscreteResponse:
+def loop_transfer(
+    plant: Plant, controller: Controller, timing: Timing, path: str | None = None
+) -> DiscreteResponse:
     """``L(z) = y / e``: the lifted open loop broken at the sampler (module docstring).
+
+    With several actuators ``L`` is the sum of the paths; ``path`` names one actuator and
+    gives its path alone, ``L_a`` (every other actuator's output set to zero), so that
+    ``L = sum_a L_a``.
 
     Parameters
     ----------
@@ -201,9 +208,37 @@ def loop_transfer(plant: Plant, controller: Controller, timing: Timing) -> Discr
     controller : Controller
         Any hold schedule; must run at ``timing.sample_time``.
     timing : Timing
+    path : str, optional
+        An actuator of ``controller``.
     """
+    if path is not None:
+        controller = path_only(controller, path)
     ol = open_loop(plant, controller, timing, 1)
     return DiscreteResponse(ol.A, ol.Be, ol.Cy, np.zeros((1, 1)), timing.sample_time)
+
+
+def path_only(controller: Controller, actuator: str) -> Controller:
+    """The controller with every actuator but ``actuator`` switched off (zero output rows).
+
+    Raises
+    ------
+    ConfigError
+        When the controller has no such actuator.
+    """
+    from dataclasses import replace
+
+    from .errors import ConfigError
+
+    if actuator not in controller.actuators:
+        raise ConfigError(
+            f"controller '{controller.name}' has no actuator '{actuator}' "
+            f"(its actuators: {', '.join(controller.actuators)})"
+        )
+    keep = np.zeros(controller.output_rows, bool)
+    keep[controller.rows_of(actuator)] = True
+    C = np.where(keep[:, None], controller.C, 0.0)
+    D = np.where(keep[:, None], controller.D, 0.0)
+    return replace(controller, C=C, D=D)
 
 
 def closed_loop_response(loop: ClosedLoop, sample_time: float) -> DiscreteResponse:

@@ -18,6 +18,7 @@ Each sub-interval of length tau uses ``expm([[A, B], [0, 0]] tau) = [[Phi_tau, G
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,13 +69,14 @@ class PeriodDiscretisation:
     ----------
     Phi : ndarray (n, n)
         ``e^{A Ts}``.
-    input_maps : dict[int, ndarray (n, m)]
-        ``G[lag]``: the effect of the input segments of period ``k - lag`` on ``x[k+1]``.
+    input_maps : dict[int, ndarray (n, p m)]
+        ``G[lag]``: the effect of the input segments of period ``k - lag`` on ``x[k+1]``;
+        column ``a m + j`` is input ``a`` (column a of B) on segment ``j``.
     grid : ndarray (g,)
         Intersample instants as fractions of Ts, starting with 0.
     grid_state : ndarray (g, n)
         ``Cg``: output at each grid instant from ``x[k]``.
-    grid_inputs : dict[int, ndarray (g, m)]
+    grid_inputs : dict[int, ndarray (g, p m)]
         ``Dg[lag]``: output at each grid instant from the segments of period ``k - lag``.
     input_boundaries : ndarray (m + 1,)
         The input segment boundaries (fractions of Ts) the maps refer to.
@@ -97,19 +99,23 @@ def discretise_period(
     A: NDArray[np.float64],
     B: NDArray[np.float64],
     C: NDArray[np.float64],
-    delay: float,
+    delay: float | Sequence[float],
     period: float,
     input_boundaries: ArrayLike,
     grid: ArrayLike = (0.0,),
 ) -> PeriodDiscretisation:
-    """Exact period map of a delayed plant under a piecewise-constant input.
+    """Exact period map of a delayed plant under piecewise-constant inputs.
+
+    Every input (column of ``B``) is constant on the same segments; each may have its own
+    delay.  A single-input plant is the one-column case.
 
     Parameters
     ----------
     A, B, C : ndarray
-        Continuous plant, ``B`` (n, 1) [state / input unit], ``C`` (p, n).
-    delay : float
-        Input delay Td >= 0 [s] (any length; whole periods become lags).
+        Continuous plant, ``B`` (n, p) [state / input unit], ``C`` (q, n).
+    delay : float or sequence of float
+        Input delay Td >= 0 [s] of every input, or one per column of ``B`` (any length; whole
+        periods become lags).
     period : float
         Ts [s].
     input_boundaries : sequence of float
@@ -124,26 +130,36 @@ def discretise_period(
     A = np.asarray(A, float)
     B = np.asarray(B, float).reshape(A.shape[0], -1)
     C = np.atleast_2d(np.asarray(C, float))
-    if delay < 0:
-        raise ValueError(f"input delay must be >= 0 s, got {delay}")
+    n_in = B.shape[1]
+    if isinstance(delay, (int, float, np.floating)):
+        delays = [float(delay)] * n_in
+    else:
+        delays = [float(d) for d in delay]
+    if len(delays) != n_in:
+        raise ValueError(f"{len(delays)} input delays for {n_in} inputs")
+    if any(d < 0 for d in delays):
+        raise ValueError(f"input delay must be >= 0 s, got {min(delays)}")
     n = A.shape[0]
     bounds = np.asarray(input_boundaries, float)
     m = bounds.size - 1
     grid_arr = np.asarray(grid, float)
     if np.any(grid_arr < 0) or np.any(grid_arr >= 1):
         raise ValueError("intersample grid points must lie in [0, 1) (fractions of Ts)")
-    q, delta = divmod(delay / period, 1.0)
-    q = int(round(q))
-    if delta > 1.0 - _BOUNDARY_TOL:
-        q, delta = q + 1, 0.0
-    # Breakpoints of the delayed input within [0, 1): each boundary shifted by delta.
-    shifted = np.mod(bounds + delta, 1.0)
-    cuts = merge_boundaries(shifted, grid_arr)
-    lags = [q] if delta < _BOUNDARY_TOL else [q, q + 1]
-    G = {lag: np.zeros((n, m)) for lag in lags}
+    shifted_sets = []
+    lags_set: set[int] = set()
+    for d in delays:
+        q, delta = divmod(d / period, 1.0)
+        q = int(round(q))
+        if delta > 1.0 - _BOUNDARY_TOL:
+            q, delta = q + 1, 0.0
+        # Breakpoints of the delayed input within [0, 1): each boundary shifted by delta.
+        shifted_sets.append(np.mod(bounds + delta, 1.0))
+        lags_set.update([q] if delta < _BOUNDARY_TOL else [q, q + 1])
+    cuts = merge_boundaries(*shifted_sets, grid_arr)
+    lags = sorted(lags_set)
     # Forward sweep: state at each cut as affine map of x[k] and inputs.
     Px = np.eye(n)  # x(t) = Px x[k] + sum_lag Pv[lag] v[k - lag]
-    Pv = {lag: np.zeros((n, m)) for lag in lags}
+    Pv = {lag: np.zeros((n, n_in * m)) for lag in lags}
     at_cut: dict[float, tuple[NDArray[np.float64], dict[int, NDArray[np.float64]]]] = {
         0.0: (Px.copy(), {k: v.copy() for k, v in Pv.items()})
     }
@@ -154,24 +170,25 @@ def discretise_period(
         if key not in cache:
             cache[key] = cell_exponential(A, B, tau)
         Phi_c, Gam_c = cache[key]
-        # Source time of the delayed input at the midpoint, relative to this period's start.
-        s = 0.5 * (a + b) - delay / period
-        src_period = int(np.floor(s))
-        lag = -src_period
-        frac = s - src_period
-        seg = int(np.searchsorted(bounds, frac, side="right") - 1)
-        seg = min(max(seg, 0), m - 1)
         Px = Phi_c @ Px
         for k in Pv:
             Pv[k] = Phi_c @ Pv[k]
-        Pv[lag][:, seg] += Gam_c[:, 0] if B.shape[1] == 1 else Gam_c.sum(axis=1)
+        for i_in, d in enumerate(delays):
+            # Source time of the delayed input at the midpoint, relative to this period's start.
+            s = 0.5 * (a + b) - d / period
+            src_period = int(np.floor(s))
+            lag = -src_period
+            frac = s - src_period
+            seg = int(np.searchsorted(bounds, frac, side="right") - 1)
+            seg = min(max(seg, 0), m - 1)
+            Pv[lag][:, i_in * m + seg] += Gam_c[:, i_in]
         at_cut[float(b)] = (Px.copy(), {k: v.copy() for k, v in Pv.items()})
     Phi = Px
     G = Pv
     g = grid_arr.size
     p = C.shape[0]
     grid_state = np.zeros((g * p, n))
-    grid_inputs = {lag: np.zeros((g * p, m)) for lag in lags}
+    grid_inputs = {lag: np.zeros((g * p, n_in * m)) for lag in lags}
     cut_keys = np.asarray(sorted(at_cut))
     for i, t in enumerate(grid_arr):
         j = int(np.argmin(np.abs(cut_keys - t)))

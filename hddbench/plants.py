@@ -44,22 +44,35 @@ NSS_TRACK_PITCH_M = 2.54e-7
 
 @dataclass(frozen=True)
 class Plant:
-    """One continuous-time plant case: ``x' = A x + B u(t - delay) * loop_gain``, ``y = C x``.
+    """One continuous-time plant case with named inputs (actuators) and the head position output.
+
+    ``x' = A x + sum_a B[:, a] loop_gain v_a(t - Td_a)``, ``y = C x`` (head position),
+    ``y_mon = monitor_C x`` (monitored outputs, e.g. a PZT stroke).  A single-input plant (the
+    NSS benchmark's VCM) is the one-actuator case.
 
     Attributes
     ----------
     A, B, C : ndarray
-        State-space matrices, input [A], output [track].  ``B`` is (n, 1), ``C`` is (1, n).
+        State-space matrices.  ``B`` is (n, m), one column per input in :attr:`inputs` order;
+        ``C`` is (1, n), the head position [track for NSS, m for IEEJ].
     delay : float
-        Input delay Td [s].
+        Input delay Td [s] of every input (unless :attr:`input_delays` is given).
     loop_gain : float
-        Multiplier 1 + DeltaKp applied to the plant input (controller output plus torque noise).
+        Multiplier 1 + DeltaKp applied to every plant input (controller output plus input noise).
     label : str
         Case label, e.g. ``"m01 k+0%"``.
     model : int
         1-based index of the perturbed model within its set.
     parameters : dict
         What the case was built from (modal Fn [Hz], zeta, gain and any perturbation factors).
+    inputs : tuple of str
+        Input (actuator) names, one per column of ``B``.
+    input_delays : tuple of float, optional
+        Per-input delay [s]; None: every input has :attr:`delay`.
+    monitors : tuple of str
+        Names of the monitored outputs, one per row of ``monitor_C``.
+    monitor_C : ndarray (q, n), optional
+        Monitored outputs (not fed back), read on the intersample grid.
     """
 
     A: NDArray[np.float64]
@@ -70,32 +83,83 @@ class Plant:
     label: str = "plant"
     model: int = 1
     parameters: dict[str, Any] = field(default_factory=dict, compare=False)
+    inputs: tuple[str, ...] = ("vcm",)
+    input_delays: tuple[float, ...] | None = None
+    monitors: tuple[str, ...] = ()
+    monitor_C: NDArray[np.float64] | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        m = int(np.shape(self.B)[1]) if np.ndim(self.B) == 2 else 1
+        if len(self.inputs) != m:
+            raise ConfigError(
+                f"plant '{self.label}' has {m} input column(s) in B but {len(self.inputs)} "
+                f"input name(s) {list(self.inputs)}"
+            )
+        if len(set(self.inputs)) != len(self.inputs):
+            raise ConfigError(f"plant '{self.label}' has repeated input names {list(self.inputs)}")
+        if self.input_delays is not None and len(self.input_delays) != m:
+            raise ConfigError(
+                f"plant '{self.label}' has {m} inputs but {len(self.input_delays)} input delays"
+            )
+        q = 0 if self.monitor_C is None else int(np.atleast_2d(self.monitor_C).shape[0])
+        if q != len(self.monitors):
+            raise ConfigError(
+                f"plant '{self.label}' has {q} monitored output row(s) but names "
+                f"{list(self.monitors)}"
+            )
 
     @property
     def order(self) -> int:
         """Number of states."""
         return int(self.A.shape[0])
 
-    def frequency_response(self, f_hz: ArrayLike) -> NDArray[np.complex128]:
-        """Complex response ``loop_gain * C (j w I - A)^-1 B exp(-j w Td)`` at ``f_hz`` [Hz]."""
+    @property
+    def delays(self) -> tuple[float, ...]:
+        """Input delay [s] of each input, in :attr:`inputs` order."""
+        if self.input_delays is not None:
+            return tuple(float(d) for d in self.input_delays)
+        return (float(self.delay),) * len(self.inputs)
+
+    def input_index(self, name: str) -> int:
+        """Column of ``B`` of input ``name``.
+
+        Raises
+        ------
+        ConfigError
+            When the plant has no input of that name.
+        """
+        try:
+            return self.inputs.index(name)
+        except ValueError:
+            raise ConfigError(
+                f"actuator '{name}' is not an input of plant '{self.label}' "
+                f"(its inputs: {', '.join(self.inputs)})"
+            ) from None
+
+    def frequency_response(self, f_hz: ArrayLike, input: int = 0) -> NDArray[np.complex128]:
+        """``loop_gain * C (j w I - A)^-1 B_a exp(-j w Td_a)`` of input ``a`` at ``f_hz`` [Hz]."""
         f = np.atleast_1d(np.asarray(f_hz, dtype=float))
         w = 2.0 * np.pi * f
         n = self.order
         eye = np.eye(n)
+        Ba = self.B[:, input : input + 1]
         resp = np.empty(f.shape, dtype=complex)
         for i, wi in enumerate(w.flat):
-            resp.flat[i] = (self.C @ np.linalg.solve(1j * wi * eye - self.A, self.B))[0, 0]
-        return self.loop_gain * resp * np.exp(-1j * w * self.delay)
+            resp.flat[i] = (self.C @ np.linalg.solve(1j * wi * eye - self.A, Ba))[0, 0]
+        return self.loop_gain * resp * np.exp(-1j * w * self.delays[input])
 
     def with_loop_gain(self, loop_gain: float, label: str | None = None) -> Plant:
         """The same model at another loop gain."""
         return replace(self, loop_gain=float(loop_gain), label=label or self.label)
 
     def transfer_function(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Numerator and denominator (highest power first) of the delay-free part with loop gain."""
+        """Numerator and denominator (highest power first) of the delay-free part with loop gain.
+
+        Of the first input (the only one of a single-input plant).
+        """
         from scipy.signal import ss2tf
 
-        num, den = ss2tf(self.A, self.B * self.loop_gain, self.C, np.zeros((1, 1)))
+        num, den = ss2tf(self.A, self.B[:, :1] * self.loop_gain, self.C, np.zeros((1, 1)))
         return np.atleast_1d(np.squeeze(num)), den
 
 
@@ -128,6 +192,11 @@ class PlantSet:
     def labels(self) -> list[str]:
         """Case labels in order."""
         return [p.label for p in self.plants]
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """Input (actuator) names of the cases (the nominal model's)."""
+        return self.nominal.inputs
 
     def select(self, indices: Sequence[int]) -> PlantSet:
         """A subset of the cases, by 0-based index (order kept as given)."""

@@ -24,7 +24,10 @@ Two engines run it:
 - ``"periodic"`` (reference): the recursion one period at a time, batched over cases and seeds.
 
 Both stream time in chunks, so memory stays bounded; intersample positions are formed only when
-asked for (``keep_position``).  No files, no YAML.
+asked for (``keep_position``).  Monitored outputs (a PZT stroke, :mod:`hddbench.loop`) are formed
+per chunk and reduced to their peak and moments over the evaluation window (kept when asked,
+``keep_monitor``).  The evaluation window may start and end inside a period (``window`` in grid
+points), as the IEEJ benchmark's does.  No files, no YAML.
 """
 
 from __future__ import annotations
@@ -70,6 +73,16 @@ class SimResult:
         Intersample instants, fractions of Ts.
     skip : int
         First period of the evaluation window.
+    monitors : tuple of str
+        Names of the monitored outputs (none for a single-output loop).
+    monitor : ndarray (C, S, N, q, g) or None
+        Monitored outputs on the grid (kept only when asked).
+    monitor_peak : ndarray (C, S, q) or None
+        max |monitored output| over the evaluation window.
+    monitor_moments : ndarray (C, S, q, 3) or None
+        Count, sum and sum of squares of each monitored output over the window.
+    window : tuple of int
+        Evaluation window ``[w0, w1)`` in grid points (``k g + i``).
     """
 
     pes: NDArray[np.float64]
@@ -82,6 +95,11 @@ class SimResult:
     sample_time: float
     grid: NDArray[np.float64]
     skip: int
+    monitors: tuple[str, ...] = ()
+    monitor: NDArray[np.float64] | None = None
+    monitor_peak: NDArray[np.float64] | None = None
+    monitor_moments: NDArray[np.float64] | None = None
+    window: tuple[int, int] = (0, 0)
 
 
 def _stack_padded(loops: Sequence[ClosedLoop]) -> tuple[NDArray, NDArray, NDArray, NDArray]:
@@ -168,6 +186,8 @@ def simulate_loops(
     chunk: int = 4096,
     progress: Callable[[int, int], None] | None = None,
     workers: int | None = None,
+    window: tuple[int, int] | None = None,
+    keep_monitor: bool = False,
 ) -> SimResult:
     """Simulate each closed loop under each seed's disturbance sequence.
 
@@ -192,6 +212,11 @@ def simulate_loops(
         Called as ``progress(done_periods, total_periods)``.
     workers : int, optional
         Threads, each running a group of cases with one BLAS thread (default: CPU count).
+    window : (int, int), optional
+        Evaluation window of the position and monitor reductions in grid points ``k g + i``,
+        ``[w0, w1)`` (default ``(skip g, N g)``); ``skip`` is then ignored.
+    keep_monitor : bool
+        Keep the monitored outputs on the grid.
     """
     if engine not in ENGINES:
         raise ValueError(f"unknown engine '{engine}' (allowed: {', '.join(ENGINES)})")
@@ -202,9 +227,15 @@ def simulate_loops(
     grid = loops[0].grid
     g = grid.size
     sl = loops[0].output_slices
+    monitors = loops[0].monitors
+    q = len(monitors)
     for lp in loops:
         if lp.G.shape[1] != nw or lp.H.shape[0] != loops[0].H.shape[0]:
             raise ValueError("all loops of one batch need the same inputs and outputs")
+    w0, w1 = (skip * g, N * g) if window is None else (int(window[0]), int(window[1]))
+    if not 0 <= w0 <= w1 <= N * g:
+        raise ValueError(f"evaluation window [{w0}, {w1}) outside the {N * g} grid points")
+    win = _Window(w0, w1, g)
     radius = np.array([lp.spectral_radius for lp in loops])
     stable = np.array([lp.stable for lp in loops])
     idx = np.flatnonzero(stable)
@@ -214,23 +245,36 @@ def simulate_loops(
     control_s = np.empty((Cs, S, N, r)) if keep_control else None
     position_s = np.empty((Cs, S, N, g)) if keep_position else None
     moments_s = np.zeros((Cs, S, 3))
+    monitor_s = np.empty((Cs, S, N, q, g)) if keep_monitor and q else None
+    mpeak_s = np.zeros((Cs, S, q)) if q else None
+    mmom_s = np.zeros((Cs, S, q, 3)) if q else None
     # Every output row is computed whatever is kept, so a case's bits never depend on the flags.
-    i_ctrl, i_pos = sl["control"], sl["position"]
-    assert i_ctrl.stop == i_pos.start and i_pos.stop == loops[0].H.shape[0]
+    i_ctrl, i_pos, i_mon = sl["control"], sl["position"], sl["monitor"]
+    assert i_ctrl.stop == i_pos.start and i_mon.stop == loops[0].H.shape[0]
 
-    def emit(c0: int, t0: int, out_pc: NDArray, pos: NDArray | None) -> None:
-        """Store PES and control rows; reduce explicit positions (cases, S, len, g) if given."""
+    def emit(c0: int, t0: int, out_pc: NDArray, pos: NDArray | None,
+             mon: NDArray | None = None) -> None:
+        """Store PES and control rows; reduce explicit positions (cases, S, len, g) if given,
+        and monitored outputs (cases, S, len, q g) if given."""
         c1, t1 = c0 + out_pc.shape[0], t0 + out_pc.shape[2]
         pes_s[c0:c1, :, t0:t1] = out_pc[..., 0]
         if control_s is not None:
             control_s[c0:c1, :, t0:t1] = out_pc[..., i_ctrl]
+        if mon is not None and q:
+            mq = mon.reshape(*mon.shape[:3], q, g)
+            if monitor_s is not None:
+                monitor_s[c0:c1, :, t0:t1] = mq
+            peak, mm = win.peak_moments(mq, t0)
+            assert mpeak_s is not None and mmom_s is not None
+            np.maximum(mpeak_s[c0:c1], peak, out=mpeak_s[c0:c1])
+            mmom_s[c0:c1] += mm
         if pos is None:
             return
         if position_s is not None:
             position_s[c0:c1, :, t0:t1] = pos
-        a = max(skip - t0, 0)
-        if a < pos.shape[2]:
-            add_moments(c0, _moments(pos[:, :, a:]))
+        m = win.moments(pos, t0)
+        if m is not None:
+            add_moments(c0, m)
 
     def add_moments(c0: int, m: NDArray) -> None:
         moments_s[c0 : c0 + m.shape[0]] += m
@@ -245,14 +289,15 @@ def simulate_loops(
             prog = progress if k == 0 else None
             part = (F[c0:c1], G[c0:c1], H[c0:c1], J[c0:c1])
 
-            def emit_part(t0: int, out_pc: NDArray, pos: NDArray | None) -> None:
-                emit(c0, t0, out_pc, pos)
+            def emit_part(t0: int, out_pc: NDArray, pos: NDArray | None,
+                          mon: NDArray | None = None) -> None:
+                emit(c0, t0, out_pc, pos, mon)
 
             def moments_part(m: NDArray) -> None:
                 add_moments(c0, m)
 
             if engine == "periodic":
-                _run_periodic(*part, w, chunk, i_pos, emit_part, prog)
+                _run_periodic(*part, w, chunk, i_pos, emit_part, prog, i_mon)
             else:
                 _run_blocked(
                     *part,
@@ -260,11 +305,12 @@ def simulate_loops(
                     max(1, int(block)),
                     chunk,
                     i_pos,
-                    skip,
+                    win,
                     keep_position,
                     emit_part,
                     moments_part,
                     prog,
+                    i_mon,
                 )
 
         # One BLAS thread per worker; workers take disjoint groups of cases, so each case's
@@ -296,11 +342,96 @@ def simulate_loops(
         sample_time,
         grid,
         skip,
+        monitors,
+        scatter(monitor_s, (S, N, q, g)),
+        scatter(mpeak_s, (S, q)),
+        scatter(mmom_s, (S, q, 3)),
+        (w0, w1),
     )
 
 
-Emit = Callable[[int, NDArray, NDArray | None], None]
+Emit = Callable[..., None]
 Progress = Callable[[int, int], None] | None
+
+
+@dataclass(frozen=True)
+class _Window:
+    """The evaluation window ``[w0, w1)`` in grid points ``k g + i`` (``g`` points a period)."""
+
+    w0: int
+    w1: int
+    g: int
+
+    @property
+    def aligned(self) -> bool:
+        """True when the window starts and ends on period boundaries."""
+        return self.w0 % self.g == 0 and self.w1 % self.g == 0
+
+    def block_inside(self, starts: NDArray, L: int) -> NDArray[np.bool_]:
+        """Blocks of L periods starting at ``starts`` that lie wholly in the window."""
+        return (starts * self.g >= self.w0) & ((starts + L) * self.g <= self.w1)
+
+    def block_overlaps(self, starts: NDArray, L: int) -> NDArray[np.bool_]:
+        """Blocks that hold at least one window point."""
+        return (starts * self.g < self.w1) & ((starts + L) * self.g > self.w0)
+
+    def mask(self, t0: int, n: int) -> NDArray[np.bool_]:
+        """(n, g) window membership of the points of periods t0 .. t0 + n - 1."""
+        idx = (t0 + np.arange(n))[:, None] * self.g + np.arange(self.g)[None, :]
+        return (idx >= self.w0) & (idx < self.w1)
+
+    def moments(self, p: NDArray, t0: int) -> NDArray | None:
+        """Moments (cases, S, 3) of the window points of ``p`` (cases, S, n, g), periods from
+        t0; None when none is inside."""
+        n = p.shape[2]
+        if self.aligned:  # whole periods (the NSS benchmark: its operation order, its bits)
+            a = max(self.w0 // self.g - t0, 0)
+            b = min(self.w1 // self.g - t0, n)
+            if a >= b:
+                return None
+            return _moments(p[:, :, a:] if b == n else p[:, :, a:b])
+        return self._masked(p, self.mask(t0, n))
+
+    def edge_moments(self, p: NDArray, t0: int, t1: int) -> NDArray | None:
+        """As :meth:`moments` for one block from period t0, periods at or after t1 dropped."""
+        n = p.shape[2]
+        if self.aligned:
+            k = t0 + np.arange(n)
+            ok = (k >= self.w0 // self.g) & (k < min(t1, self.w1 // self.g))
+            return _moments(p[:, :, ok]) if ok.any() else None
+        msk = self.mask(t0, n)
+        msk[max(t1 - t0, 0) :] = False
+        return self._masked(p, msk)
+
+    @staticmethod
+    def _masked(p: NDArray, msk: NDArray[np.bool_]) -> NDArray | None:
+        return _masked_moments(p, msk) if msk.any() else None
+
+    def peak_moments(self, mq: NDArray, t0: int) -> tuple[NDArray, NDArray]:
+        """Peak |.| (cases, S, q) and moments (cases, S, q, 3) of (cases, S, n, q, g) values."""
+        msk = self.mask(t0, mq.shape[2])
+        Cs, S, _, q, _ = mq.shape
+        peak = np.zeros((Cs, S, q))
+        mom = np.zeros((Cs, S, q, 3))
+        if msk.any():
+            for j in range(q):
+                vals = mq[:, :, :, j, :][:, :, msk]  # (cases, S, points)
+                peak[:, :, j] = np.abs(vals).max(axis=2)
+                mom[:, :, j, 0] = vals.shape[2]
+                mom[:, :, j, 1] = vals.sum(axis=2)
+                mom[:, :, j, 2] = np.einsum("csp,csp->cs", vals, vals)
+        return peak, mom
+
+
+def _masked_moments(p: NDArray, msk: NDArray[np.bool_]) -> NDArray:
+    """Count, sum and sum of squares (cases, S, 3) of ``p[:, :, msk]`` (p: cases, S, n, g)."""
+    m = np.empty((p.shape[0], p.shape[1], 3))
+    m[:, :, 0] = int(msk.sum())
+    for i, pc in enumerate(p):
+        v = pc[:, msk]
+        m[i, :, 1] = v.sum(axis=1)
+        m[i, :, 2] = np.einsum("sk,sk->s", v, v)
+    return m
 
 
 def _moments(p: NDArray) -> NDArray:
@@ -326,6 +457,7 @@ def _run_periodic(
     pos: slice,
     emit: Emit,
     progress: Progress,
+    mon: slice | None = None,
 ) -> None:
     """The reference engine: one period at a time, batched over cases and seeds."""
     S, N, _ = w.shape
@@ -340,7 +472,10 @@ def _run_periodic(
             wk = w[:, k][None]  # (1, S, nw)
             out[:, :, k - t0] = X @ Ht + wk @ Jt
             X = X @ Ft + wk @ Gt
-        emit(t0, out[..., : pos.start], out[..., pos])
+        if mon is not None and mon.stop > mon.start:
+            emit(t0, out[..., : pos.start], out[..., pos], out[..., mon])
+        else:
+            emit(t0, out[..., : pos.start], out[..., pos])
         if progress:
             progress(t1, N)
 
@@ -395,11 +530,12 @@ def _run_blocked(
     L: int,
     chunk: int,
     pos: slice,
-    skip: int,
+    win: _Window,
     keep_position: bool,
     emit: Emit,
     add_moments: Callable[[NDArray], None],
     progress: Progress,
+    mon: slice | None = None,
 ) -> None:
     """The fast path (module docstring), per case one GEMM per chunk and operator.
 
@@ -428,7 +564,12 @@ def _run_blocked(
     J_diag = J_m if fold else np.zeros((Cs, npc, nm))
     FL, R, Obs, T = _block_operators(F, Gm, H[:, :npc], J_diag, L)
     _, _, Op, Tp = _block_operators(F, G, H[:, pos], J[:, pos], L)  # (Cs, L g, n), (.., L nw)
-    g = H.shape[1] - npc
+    g = pos.stop - pos.start
+    has_mon = mon is not None and mon.stop > mon.start
+    if has_mon:
+        assert mon is not None
+        _, _, Om, Tm = _block_operators(F, G, H[:, mon], J[:, mon], L)
+        nq = mon.stop - mon.start
 
     def per_case(fn: Callable[[int], NDArray]) -> NDArray:
         """``fn(c)`` stacked over cases, each from contiguous 2-D operands (group-independent)."""
@@ -449,6 +590,8 @@ def _run_blocked(
     for _ in range(2, _SUPER):
         prev = FLp[-1]
         FLp.append(np.stack([prev[c] @ FLt[c] for c in range(Cs)]))
+    if has_mon:
+        Omt, Tmt = t(Om)[:, None], t(Tm)[:, None]
     Rt = t(R)[:, None]  # (Cs, 1, L nm, n)
     Obst = t(Obs)[:, None]  # (Cs, 1, n, L npc)
     Tt = t(T)[:, None]  # (Cs, 1, L nm, L npc)
@@ -469,13 +612,16 @@ def _run_blocked(
         out = out.reshape(Cs, S, nb * L, npc)
         if Jt is not None:
             out += Wf[None] @ Jt
+        mq = None
+        if has_mon:
+            mq = (Xb @ Omt + Wb[None] @ Tmt).reshape(Cs, S, nb * L, nq)[:, :, : t1 - t0]
         if keep_position:
             p = (Xb @ Opt + Wb[None] @ Tpt).reshape(Cs, S, nb * L, g)
-            emit(t0, out[:, :, : t1 - t0], p[:, :, : t1 - t0])
+            emit(t0, out[:, :, : t1 - t0], p[:, :, : t1 - t0], mq)
         else:
-            emit(t0, out[:, :, : t1 - t0], None)
+            emit(t0, out[:, :, : t1 - t0], None, mq)
             starts = t0 + L * np.arange(nb)
-            inside = np.flatnonzero((starts >= skip) & (starts + L <= t1))
+            inside = np.flatnonzero(win.block_inside(starts, L) & (starts + L <= t1))
             if inside.size:
                 Xi = np.ascontiguousarray(Xb[:, :, inside])
                 Wi = np.ascontiguousarray(Wb[:, inside])
@@ -498,14 +644,15 @@ def _run_blocked(
                     + (QW * WW[None]).sum(axis=(2, 3))
                 )
                 add_moments(m)
-            edges = np.flatnonzero((starts < skip) & (starts + L > skip) | (starts + L > t1))
+            done = np.zeros(nb, bool)
+            done[inside] = True
+            edges = np.flatnonzero(win.block_overlaps(starts, L) & ~done)
             for e in (int(i) for i in edges):  # blocks across the window's edges: explicit
                 Xe = np.ascontiguousarray(Xb[:, :, e : e + 1])
                 We = np.ascontiguousarray(Wb[None, :, e : e + 1])
                 p = Xe @ Opt + We @ Tpt
-                k = int(starts[e]) + np.arange(L)
-                ok = (k >= skip) & (k < t1)
-                if ok.any():
-                    add_moments(_moments(p.reshape(Cs, S, L, g)[:, :, ok]))
+                me = win.edge_moments(p.reshape(Cs, S, L, g), int(starts[e]), t1)
+                if me is not None:
+                    add_moments(me)
         if progress:
             progress(t1, N)

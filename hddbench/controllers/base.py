@@ -1,4 +1,4 @@
-"""The one controller type: a discrete state space at Ts plus a hold schedule.
+"""The one controller type: a discrete state space at Ts plus a hold schedule per actuator.
 
 A controller reads the error ``e[k] = -PES[k]`` at ``t = k Ts`` and holds its output piecewise
 constant on ``r`` segments of the period (fractions ``T_1..T_r`` of Ts summing to 1):
@@ -9,10 +9,16 @@ constant on ``r`` segments of the period (fractions ``T_1..T_r`` of Ts summing t
 Single-rate ZOH (r = 1), the benchmark's 2x notch stage, uniform r-times multirate, non-uniform
 segments (Ohno & Hara eq. (5)) and a fine generalized hold (their eq. (2) with H(t) piecewise
 constant) are all this type; designers only differ in how they fill it.
+
+A multi-actuator controller (a dual-stage VCM + PZT loop) has one output per actuator, each
+with its own hold schedule: the rows of ``C`` and ``D`` are the hold segments of the first
+actuator, then those of the second, and so on (:meth:`Controller.stack`).  A single-actuator
+controller is the one-actuator case (``actuators = ("vcm",)``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -85,6 +91,10 @@ class Controller:
         Display name and designer kind (``discrete``, ``cra-pid``, ``sdhinf`` ...).
     info : dict
         Designer-specific record (gains, gamma, ...), JSON-serialisable.
+    actuators : tuple of str
+        Plant input each output drives (one per actuator, matched by name).
+    holds : tuple of HoldSchedule
+        Hold schedule of each actuator; empty means ``(hold,)``.  ``hold`` is the first one's.
     """
 
     A: NDArray[np.float64]
@@ -96,13 +106,27 @@ class Controller:
     name: str = "controller"
     kind: str = "discrete"
     info: dict[str, Any] = field(default_factory=dict, compare=False)
+    actuators: tuple[str, ...] = ("vcm",)
+    holds: tuple[HoldSchedule, ...] = ()
 
     def __post_init__(self) -> None:
+        holds = tuple(self.holds) or (self.hold,)
+        if len(holds) != len(self.actuators):
+            raise ConfigError(
+                f"controller '{self.name}' has {len(self.actuators)} actuator(s) "
+                f"{list(self.actuators)} but {len(holds)} hold schedule(s)"
+            )
+        if len(set(self.actuators)) != len(self.actuators):
+            raise ConfigError(
+                f"controller '{self.name}' names an actuator twice: {list(self.actuators)}"
+            )
+        object.__setattr__(self, "holds", holds)
+        object.__setattr__(self, "hold", holds[0])
         A = np.atleast_2d(np.asarray(self.A, dtype=float))
         n = A.shape[0] if A.size else 0
         A = A.reshape(n, n)
         B = np.asarray(self.B, dtype=float).reshape(n, 1)
-        r = self.hold.count
+        r = sum(h.count for h in holds)
         C = np.asarray(self.C, dtype=float).reshape(r, n)
         D = np.asarray(self.D, dtype=float).reshape(r, 1)
         for name, mat in (("A", A), ("B", B), ("C", C), ("D", D)):
@@ -163,6 +187,11 @@ class Controller:
         the output ``C2 n_j + D2 v_j`` held for Ts/m (the benchmark's sys_C2 behind sys_C1).
         The result is lifted back to Ts with ``m`` uniform output segments.
         """
+        if len(self.actuators) != 1:
+            raise ConfigError(
+                f"followed_by works on one actuator's controller; stack the actuators after "
+                f"adding each one's stage ('{self.name}' drives {list(self.actuators)})"
+            )
         m = int(rate_multiple)
         if m < 1:
             raise ConfigError(
@@ -205,7 +234,78 @@ class Controller:
             self.name,
             self.kind,
             dict(self.info),
+            self.actuators,
         )
+
+    @classmethod
+    def stack(
+        cls,
+        parts: Sequence[Controller],
+        actuators: Sequence[str],
+        name: str = "controller",
+        kind: str = "discrete",
+        info: dict[str, Any] | None = None,
+    ) -> Controller:
+        """One controller driving several actuators from the same error: ``parts[i]`` drives
+        ``actuators[i]``.
+
+        The states are stacked block-diagonally (``A = diag(A_i)``, ``B = [B_1; B_2; ...]``),
+        the output rows of each part follow each other (``C = diag(C_i)``, ``D = [D_1; ...]``)
+        and each part keeps its own hold schedule.
+
+        Raises
+        ------
+        ConfigError
+            Parts at different sample times, a multi-actuator part, or a name count mismatch.
+        """
+        parts = list(parts)
+        if len(parts) != len(actuators) or not parts:
+            raise ConfigError(
+                f"stack needs one single-actuator controller per actuator, got {len(parts)} "
+                f"for {list(actuators)}"
+            )
+        Ts = parts[0].sample_time
+        for p in parts:
+            if len(p.actuators) != 1:
+                raise ConfigError(f"controller '{p.name}' drives {len(p.actuators)} actuators")
+            if not np.isclose(p.sample_time, Ts, rtol=1e-12, atol=0):
+                raise ConfigError(
+                    f"controllers '{parts[0].name}' and '{p.name}' run at different sample "
+                    f"times ({Ts:.6g} s, {p.sample_time:.6g} s)"
+                )
+        from scipy.linalg import block_diag
+
+        ns = [p.order for p in parts]
+        rs = [p.hold.count for p in parts]
+        A = block_diag(*[p.A for p in parts]) if sum(ns) else np.zeros((0, 0))
+        B = np.vstack([p.B for p in parts])
+        C = np.zeros((sum(rs), sum(ns)))
+        r0 = n0 = 0
+        for p, n, r in zip(parts, ns, rs, strict=True):
+            C[r0 : r0 + r, n0 : n0 + n] = p.C
+            r0, n0 = r0 + r, n0 + n
+        D = np.vstack([p.D for p in parts])
+        holds = tuple(p.hold for p in parts)
+        return cls(A, B, C, D, Ts, holds[0], name, kind, dict(info or {}), tuple(actuators),
+                   holds)
+
+    def rows_of(self, actuator: str) -> slice:
+        """Rows of ``C``/``D`` (hold segments) of one actuator."""
+        i = self.actuators.index(actuator)
+        start = sum(h.count for h in self.holds[:i])
+        return slice(start, start + self.holds[i].count)
+
+    @property
+    def output_rows(self) -> int:
+        """Total output rows (hold segments of every actuator)."""
+        return int(self.C.shape[0])
+
+    def part(self, actuator: str) -> Controller:
+        """The single-actuator controller of one actuator (the same states, its rows only)."""
+        rows = self.rows_of(actuator)
+        return Controller(self.A, self.B, self.C[rows], self.D[rows], self.sample_time,
+                          self.holds[self.actuators.index(actuator)], self.name, self.kind,
+                          dict(self.info), (actuator,))
 
     def with_hold(self, C: Any, D: Any, hold: HoldSchedule, name: str | None = None) -> Controller:
         """Same state recursion, other output rows on another hold schedule."""
@@ -219,6 +319,7 @@ class Controller:
             name or self.name,
             self.kind,
             dict(self.info),
+            self.actuators,
         )
 
     # ----------------------------------------------------------------------------- views
@@ -273,7 +374,7 @@ class Controller:
         f = np.atleast_1d(np.asarray(f_hz, float))
         z = np.exp(2j * np.pi * f * self.sample_time)
         n = self.order
-        out = np.empty((self.hold.count, f.size), dtype=complex)
+        out = np.empty((self.output_rows, f.size), dtype=complex)
         for k, zk in enumerate(z):
             if n:
                 out[:, k] = (self.C @ np.linalg.solve(zk * np.eye(n) - self.A, self.B) + self.D)[
@@ -284,8 +385,8 @@ class Controller:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready matrices and hold schedule."""
-        return {
+        """JSON-ready matrices and hold schedule (per actuator when there are several)."""
+        out: dict[str, Any] = {
             "name": self.name,
             "kind": self.kind,
             "sample_time": self.sample_time,
@@ -297,6 +398,13 @@ class Controller:
                 "D": self.D.tolist(),
             },
         }
+        if len(self.actuators) > 1:
+            out["actuators"] = {
+                a: {"rows": [self.rows_of(a).start, self.rows_of(a).stop],
+                    "hold_schedule": list(h.segments)}
+                for a, h in zip(self.actuators, self.holds, strict=True)
+            }
+        return out
 
     def to_mat_dict(self) -> dict[str, Any]:
         """Variables for ``scipy.io.savemat`` (MATLAB: ``ss(A, B, C, D, Ts)``, a row a segment)."""
@@ -309,6 +417,11 @@ class Controller:
             "hold_segments": np.asarray(self.hold.segments),
             "name": self.name,
             "kind": self.kind,
+            **(
+                {"actuators": np.array(self.actuators, dtype=object),
+                 "actuator_rows": np.array([h.count for h in self.holds])}
+                if len(self.actuators) > 1 else {}
+            ),
         }
 
 
