@@ -128,6 +128,15 @@ def simulate(
     report: bool = typer.Option(True, "--report/--no-report", help="write figures and report.md"),
 ) -> None:
     """Simulate an experiment on all its cases and seeds; write metrics and PES to a run folder."""
+    from .seek.config import is_seek_experiment
+
+    if is_seek_experiment(experiment):  # task: seek (hddbench.seek)
+        from .seek.command import simulate_seek_command
+
+        simulate_seek_command(experiment, out=out, revolutions=revolutions, seeds=seeds,
+                              cases=cases, force=force, report=report, console=console,
+                              err_console=err_console)
+        return
     from . import api
     from .config import load_experiment
 
@@ -493,6 +502,13 @@ def report(
     run_dir: Path = typer.Argument(..., help="run folder written by `hddbench simulate`"),
 ) -> None:
     """Rebuild a run's figures and report.md from its stored files (atomically)."""
+    from .seek.report import is_seek_run
+
+    if is_seek_run(run_dir):
+        from .seek.report import rebuild_seek_report
+
+        console.print(f"wrote {rebuild_seek_report(run_dir)}")
+        return
     from .report import rebuild_report
 
     console.print(f"wrote {rebuild_report(run_dir)}")
@@ -506,6 +522,13 @@ def compare(
     force: bool = typer.Option(False, "--force", help="replace an existing output folder"),
 ) -> None:
     """One table (compare.md, compare.csv) and overlay plots for several runs."""
+    from .seek.report import is_seek_run
+
+    if run_dirs and is_seek_run(run_dirs[0]):
+        from .seek.report import compare_seek_runs
+
+        console.print(f"wrote {compare_seek_runs(run_dirs, out, force)}")
+        return
     from .report import compare_runs
 
     console.print(f"wrote {compare_runs(run_dirs, out, force)}")

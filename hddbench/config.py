@@ -41,6 +41,8 @@ __all__ = [
     "validate",
     "config_hash",
     "resolve_plant_set",
+    "resolve_plant",
+    "resolve_disturbances",
 ]
 
 DEFAULT_DESIGN_PLANT = "nss-v1"
@@ -194,7 +196,9 @@ def _is_union_tag(part: str) -> bool:
         "PlantSelection",
         "DisturbanceConfig",
         "ReplayConfig",
-    } or part.startswith("dict[")
+        "TableFeedforward",
+        "FscFeedforward",
+    } or part.startswith(("dict[", "list["))
 
 
 def resolve_plant_set(selection: str | PlantSelection, source: str, key: str = "plant") -> PlantSet:
@@ -350,6 +354,49 @@ def load_controller_file(path: Path) -> ControllerSpec:
     return _controller_spec(load_yaml(path), str(path), "")
 
 
+def resolve_plant(
+    value: str | PlantSelection, base: Path, source: str
+) -> tuple[str | PlantSelection, PlantSet]:
+    """An experiment's ``plant``: a set name, an inline selection or a plant file (relative to
+    ``base``); returns the selection as resolved and the plant set."""
+    plant_selection = value
+    if isinstance(plant_selection, str) and plant_selection.endswith((".yaml", ".yml")):
+        ppath = base / plant_selection
+        plant_selection = validate(PlantSelection, load_yaml(ppath), str(ppath))
+        plants = resolve_plant_set(plant_selection, str(ppath), "")
+    else:
+        plants = resolve_plant_set(plant_selection, source)
+    return plant_selection, plants
+
+
+def resolve_disturbances(
+    value: str | DisturbanceConfig | ReplayConfig, base: Path, source: str
+) -> tuple[DisturbanceConfig | None, Path | None]:
+    """An experiment's ``disturbances``: generated settings or a replay file (relative to
+    ``base``)."""
+    replay: Path | None = None
+    dist: DisturbanceConfig | None = None
+    if isinstance(value, ReplayConfig):
+        replay = (base / value.replay).resolve()
+    elif isinstance(value, DisturbanceConfig):
+        dist = value
+    else:
+        name = value
+        if name.endswith((".yaml", ".yml")):
+            dpath = base / name
+            dist = validate(DisturbanceConfig, load_yaml(dpath), str(dpath))
+        elif name in BUILTIN_DISTURBANCES:
+            dist = BUILTIN_DISTURBANCES[name]
+        else:
+            raise ConfigError(
+                unknown_name_message("disturbance set", name, BUILTIN_DISTURBANCES)
+                + " or a path to a .yaml file, or {replay: file.npz}",
+                source,
+                "disturbances",
+            )
+    return dist, replay
+
+
 def load_experiment(path: Path) -> RunConfig:
     """Load and validate an experiment YAML, resolving the files it refers to.
 
@@ -372,36 +419,19 @@ def experiment_from_dict(raw: dict[str, Any], source: str, base: Path) -> RunCon
     ConfigError
         Naming the source, the key and what is allowed.
     """
+    task = raw.get("task", "track-following")
+    if task != "track-following":
+        raise ConfigError(
+            f"this is a '{task}' experiment, not track following: run it with `hddbench "
+            "simulate` (allowed here: track-following)",
+            source,
+            "task",
+        )
+    raw = {k: v for k, v in raw.items() if k != "task"}
     exp = validate(ExperimentFile, raw, source)
     base = Path(base)
-    plant_selection = exp.plant
-    if isinstance(plant_selection, str) and plant_selection.endswith((".yaml", ".yml")):
-        ppath = base / plant_selection
-        plant_selection = validate(PlantSelection, load_yaml(ppath), str(ppath))
-        plants = resolve_plant_set(plant_selection, str(ppath), "")
-    else:
-        plants = resolve_plant_set(plant_selection, source)
-    # disturbances
-    replay: Path | None = None
-    dist: DisturbanceConfig | None = None
-    if isinstance(exp.disturbances, ReplayConfig):
-        replay = (base / exp.disturbances.replay).resolve()
-    elif isinstance(exp.disturbances, DisturbanceConfig):
-        dist = exp.disturbances
-    else:
-        name = exp.disturbances
-        if name.endswith((".yaml", ".yml")):
-            dpath = base / name
-            dist = validate(DisturbanceConfig, load_yaml(dpath), str(dpath))
-        elif name in BUILTIN_DISTURBANCES:
-            dist = BUILTIN_DISTURBANCES[name]
-        else:
-            raise ConfigError(
-                unknown_name_message("disturbance set", name, BUILTIN_DISTURBANCES)
-                + " or a path to a .yaml file, or {replay: file.npz}",
-                source,
-                "disturbances",
-            )
+    plant_selection, plants = resolve_plant(exp.plant, base, source)
+    dist, replay = resolve_disturbances(exp.disturbances, base, source)
     # controller
     if isinstance(exp.controller, str):
         cpath = base / exp.controller

@@ -68,6 +68,15 @@ METRICS: dict[str, MetricInfo] = {
     "max_intersample_sensitivity_db": MetricInfo(
         "dB", "lower", "peak gain from output disturbance to intersample head position error"
     ),
+    # short seeking (hddbench.seek.evaluate: the toolbox's evseek)
+    "seek_time_ms": MetricInfo("ms", "lower", "time after which the head stays within +-0.1 "
+                               "track of the target"),
+    "overshoot_track": MetricInfo("track", "lower", "largest excursion past the target"),
+    "residual_peak": MetricInfo("track", "lower", "peak |FFT| of the residual vibration (seek "
+                                "time + 10 ms, zero-padded to 2^14) in the resonance band"),
+    "control_peak_a": MetricInfo("A", "lower", "peak |control input|"),
+    "control_rate_peak_a": MetricInfo("A", "lower", "largest change of the held control input "
+                                      "between consecutive hold values"),
 }
 PES_METRICS = ("nrpe_3sigma", "rpe_pp", "pes_3sigma", "tpe_pp")
 

@@ -31,6 +31,8 @@ __all__ = [
     "plant_set_names",
     "NSS_TIMING",
     "NSS_LOOP_GAINS",
+    "NSS_SEEK_LOOP_GAINS",
+    "nss_seek_nominal",
 ]
 
 #: Benchmark timing: 7200 rpm, 220 servo sectors, Tu = Ts/2 (BENCHMARK.md "Timing").
@@ -264,8 +266,11 @@ def modal_state_space(
     B = np.zeros((2 * n_modes, 1))
     C = np.zeros((1, 2 * n_modes))
     for i, (fn, z, g) in enumerate(zip(modes.fn_hz, modes.zeta, modes.gain, strict=True)):
-        if fn <= 0.0:
-            raise ConfigError(f"mode {i + 1} has natural frequency {fn:g} Hz; it must be > 0")
+        if fn < 0.0:
+            raise ConfigError(
+                f"mode {i + 1} has natural frequency {fn:g} Hz; it must be >= 0 "
+                "(0 with zeta 0 is a rigid-body mode, 1/s^2)"
+            )
         wn = 2.0 * np.pi * fn
         A[2 * i : 2 * i + 2, 2 * i : 2 * i + 2] = [[0.0, 1.0], [-wn * wn, -2.0 * z * wn]]
         B[2 * i + 1, 0] = input_gain * g
@@ -378,6 +383,42 @@ def nss_nominal(version: int = 1) -> Plant:
     return _nss_set("nss", version, (1.0,)).nominal
 
 
+# ---------------------------------------------------------------------------------------------
+# The benchmark's second problem, short seeking (BENCHMARK.md "The second problem")
+# ---------------------------------------------------------------------------------------------
+
+#: Loop-gain set of the seek problem: 1 + DeltaKp, DeltaKp = [0, +5, -5] %.
+NSS_SEEK_LOOP_GAINS = (1.0, 1.05, 0.95)
+
+
+def _rigid_body(modes: ModalParameters) -> ModalParameters:
+    """Mode 1 replaced by the pure double integrator (Fn = 0, zeta = 0, gain = 1)."""
+    return ModalParameters(
+        (0.0, *modes.fn_hz[1:]), (0.0, *modes.zeta[1:]), (1.0, *modes.gain[1:])
+    )
+
+
+def nss_seek_nominal() -> Plant:
+    """The seek design model: ``Kg / Tp / s^2`` (Ver.2, Kf = 1) with the 10 us input delay."""
+    rigid = ModalParameters((0.0,), (0.0,), (1.0,))
+    return replace(_modal_plant(rigid, NSS_V2_KF, 1, 1.0, {}), label="Pn seek")
+
+
+def _nss_seek_set(name: str, loop_gains: Sequence[float]) -> PlantSet:
+    plants = tuple(
+        _modal_plant(_rigid_body(modes), NSS_V2_KF, m + 1, g, extra)
+        for m, (modes, extra) in enumerate(nss_v2_models())
+        for g in loop_gains
+    )
+    return PlantSet(
+        name,
+        plants,
+        NSS_TIMING,
+        nss_seek_nominal(),
+        f"NSS seek problem: 18 Ver.2 models with a rigid-body mode x {len(loop_gains)} loop gains",
+    )
+
+
 def _cra_second_order() -> PlantSet:
     # The CRA paper's eq. (34) as printed: (1.137e-13 s + 3.745e9) / (s^2 + 565.5 s + 3.198e5).
     p1, p0, q1, q0 = 1.137e-13, 3.745e9, 565.5, 3.198e5
@@ -425,6 +466,10 @@ _PLANT_SETS = {
     "nss-v2-nominal": lambda: _nss_nominal_set(2),
     "cra-2nd-order": _cra_second_order,
     "double-integrator": _double_integrator_set,
+    "nss-v2-seek": lambda: _nss_seek_set("nss-v2-seek", NSS_SEEK_LOOP_GAINS),
+    "nss-v2-seek-nominal": lambda: _single(
+        "nss-v2-seek-nominal", nss_seek_nominal(), NSS_TIMING, "seek design model: 1/s^2 + delay"
+    ),
 }
 
 
@@ -440,7 +485,8 @@ def load_plant_set(name: str) -> PlantSet:
     ----------
     name : str
         One of :func:`plant_set_names`: ``nss-v1`` (30 cases), ``nss-v2`` (54 cases),
-        ``nss-v1-nominal``, ``nss-v2-nominal``, ``cra-2nd-order``, ``double-integrator``.
+        ``nss-v1-nominal``, ``nss-v2-nominal``, ``cra-2nd-order``, ``double-integrator``,
+        ``nss-v2-seek`` (54 seek cases), ``nss-v2-seek-nominal`` (its design model).
 
     Raises
     ------

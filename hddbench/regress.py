@@ -600,6 +600,19 @@ def check_experiment(
     name: str | None = None
     path = Path(baselines_dir) / f"{Path(experiment).stem}.json"
     try:
+        from .seek.config import is_seek_experiment
+
+        if is_seek_experiment(Path(experiment)):  # task: seek (hddbench.seek)
+            from .seek.config import load_seek_experiment
+            from .seek.run import run_seek, write_seek_run
+
+            seek_cfg = load_seek_experiment(Path(experiment))
+            name = seek_cfg.name
+            path = Path(baselines_dir) / f"{name}.json"
+            seek_output = run_seek(seek_cfg)
+            with tempfile.TemporaryDirectory(prefix="hddbench-check-") as tmp:
+                run_dir = write_seek_run(seek_output, Path(tmp) / name, report=False)
+                return check_run(run_dir, path, tolerances, update=update)
         cfg = load_experiment(Path(experiment))
         name = cfg.name
         path = Path(baselines_dir) / f"{name}.json"

@@ -188,6 +188,7 @@ def simulate_loops(
     workers: int | None = None,
     window: tuple[int, int] | None = None,
     keep_monitor: bool = False,
+    simulate_unstable: bool = False,
 ) -> SimResult:
     """Simulate each closed loop under each seed's disturbance sequence.
 
@@ -217,6 +218,9 @@ def simulate_loops(
         ``[w0, w1)`` (default ``(skip g, N g)``); ``skip`` is then ignored.
     keep_monitor : bool
         Keep the monitored outputs on the grid.
+    simulate_unstable : bool
+        Simulate every case, whatever its spectral radius (a finite-horizon task such as a seek
+        on the marginally stable open loop); ``stable`` still reports Schur stability.
     """
     if engine not in ENGINES:
         raise ValueError(f"unknown engine '{engine}' (allowed: {', '.join(ENGINES)})")
@@ -238,7 +242,7 @@ def simulate_loops(
     win = _Window(w0, w1, g)
     radius = np.array([lp.spectral_radius for lp in loops])
     stable = np.array([lp.stable for lp in loops])
-    idx = np.flatnonzero(stable)
+    idx = np.arange(C) if simulate_unstable else np.flatnonzero(stable)
     Cs = idx.size
     # Outputs of the stable cases, contiguous; unstable cases are NaN (never simulated).
     pes_s = np.empty((Cs, S, N))

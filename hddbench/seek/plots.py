@@ -1,0 +1,136 @@
+"""Figures of a seek run (the toolbox's ``seekdemo`` / ``evseek`` plots).  Draw only.
+
+One row per seek input (a feedforward at one distance), one column per loop gain, all models
+overlaid, as the toolbox plots them "per loop gain".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+__all__ = ["plot_seek_control", "plot_seek_response", "plot_seek_residual",
+           "plot_compare_seek"]
+
+_DPI = 110
+
+
+def _grid(rows: int, cols: int) -> tuple[Any, NDArray]:
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols + 0.6, 2.9 * rows + 0.6),
+                             squeeze=False)
+    return fig, axes
+
+
+def _save(fig: Any, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return Path(path)
+
+
+def _gain_title(g: float) -> str:
+    return f"loop gain {100 * (g - 1):+.0f} %"
+
+
+def plot_seek_control(path: Path, t_s: NDArray, control: NDArray, loop_gains: NDArray,
+                      input_labels: Sequence[str], t_max_s: float = 2e-3) -> Path:
+    """Control input [A] of every case, 0 to ``t_max_s``, per input (rows) and loop gain."""
+    gains = list(dict.fromkeys(np.round(loop_gains, 12)))
+    fig, axes = _grid(len(input_labels), len(gains))
+    m = t_s <= t_max_s
+    for i, lab in enumerate(input_labels):
+        for j, g in enumerate(gains):
+            ax = axes[i, j]
+            sel = np.flatnonzero(np.isclose(loop_gains, g))
+            for c in sel:
+                ax.plot(t_s[m] * 1e3, control[c, i, m], lw=0.8)
+            ax.set_title(f"{lab}, {_gain_title(g)}", fontsize=9)
+            ax.set_xlabel("time [ms]")
+            ax.set_ylabel("control input [A]")
+            ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_seek_response(path: Path, t_s: NDArray, position: NDArray, loop_gains: NDArray,
+                       input_labels: Sequence[str], distances: NDArray, seek_time_ms: NDArray,
+                       band_track: float, t_max_s: float = 2e-3, span_track: float = 0.5
+                       ) -> Path:
+    """Head position near the target: 0-2 ms, target +- 0.5 track, the band and seek time."""
+    gains = list(dict.fromkeys(np.round(loop_gains, 12)))
+    fig, axes = _grid(len(input_labels), len(gains))
+    m = t_s <= t_max_s
+    for i, lab in enumerate(input_labels):
+        d = float(distances[i])
+        for j, g in enumerate(gains):
+            ax = axes[i, j]
+            sel = np.flatnonzero(np.isclose(loop_gains, g))
+            for c in sel:
+                ax.plot(t_s[m] * 1e3, position[c, i, m], lw=0.8)
+            for s in (-1.0, 1.0):
+                ax.axhline(d + s * band_track, color="r", ls=":", lw=1)
+            st = seek_time_ms[sel, i]
+            if np.any(np.isfinite(st)):
+                worst = float(np.nanmax(st))
+                ax.axvline(worst, color="r", ls=":", lw=1)
+                ax.text(worst, d - 2 * band_track, f" seek {worst:.3f} ms", color="r",
+                        fontsize=8)
+            unsettled = int(np.sum(~np.isfinite(st)))
+            note = f" ({unsettled} never settle)" if unsettled else ""
+            ax.set_xlim(0, t_max_s * 1e3)
+            ax.set_ylim(d - span_track, d + span_track)
+            ax.set_title(f"{lab}, {_gain_title(g)}{note}", fontsize=9)
+            ax.set_xlabel("time [ms]")
+            ax.set_ylabel("position [track]")
+            ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_seek_residual(path: Path, f_hz: NDArray, spectrum: NDArray, loop_gains: NDArray,
+                       input_labels: Sequence[str], f_max_hz: float = 2e4) -> Path:
+    """|FFT| of the residual vibration (seek time + 10 ms), 0-20 kHz."""
+    gains = list(dict.fromkeys(np.round(loop_gains, 12)))
+    fig, axes = _grid(len(input_labels), len(gains))
+    m = f_hz <= f_max_hz
+    for i, lab in enumerate(input_labels):
+        for j, g in enumerate(gains):
+            ax = axes[i, j]
+            sel = np.flatnonzero(np.isclose(loop_gains, g))
+            for c in sel:
+                if np.all(np.isfinite(spectrum[c, i, m])):
+                    ax.plot(f_hz[m] * 1e-3, spectrum[c, i, m], lw=0.8)
+            ax.set_title(f"{lab}, {_gain_title(g)}", fontsize=9)
+            ax.set_xlabel("frequency [kHz]")
+            ax.set_ylabel("FFT gain [track]")
+            ax.set_xlim(0, f_max_hz * 1e-3)
+            ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_compare_seek(path: Path, runs: Sequence[tuple[str, Sequence[str], NDArray]]) -> Path:
+    """Worst seek time [ms] per seek input of several runs (bars; missing = never settled)."""
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    labels: list[str] = []
+    for _, inputs, _ in runs:
+        labels.extend(x for x in inputs if x not in labels)
+    width = 0.8 / max(len(runs), 1)
+    for k, (name, inputs, worst) in enumerate(runs):
+        xs, ys = [], []
+        for lab, v in zip(inputs, worst, strict=True):
+            if np.isfinite(v):
+                xs.append(labels.index(lab) + k * width)
+                ys.append(v)
+        ax.bar(xs, ys, width, label=name)
+    ax.set_xticks(np.arange(len(labels)) + 0.4 - width / 2, labels, rotation=20, fontsize=8)
+    ax.set_ylabel("worst seek time [ms]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    return _save(fig, path)
