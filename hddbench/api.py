@@ -644,6 +644,6 @@ def save_design(
     from .results import atomic_directory
     from .run import write_design
 
-    with atomic_directory(Path(folder), force) as tmp:
+    with atomic_directory(Path(folder), force, kind="design") as tmp:
         rec = write_design(tmp, controller, plants)
     return rec

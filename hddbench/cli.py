@@ -14,16 +14,17 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from .errors import HddbenchError
+from .cli_errors import PASS_THROUGH, OneLineErrorGroup, report_error
 
 app = typer.Typer(
+    cls=OneLineErrorGroup,
     add_completion=False,
     no_args_is_help=True,
     help="Benchmark runner for HDD track-following servo control.",
     pretty_exceptions_enable=False,
 )
-console = Console()
-err_console = Console(stderr=True)
+console = Console(emoji=False)
+err_console = Console(stderr=True, emoji=False)
 
 F = TypeVar("F", bound=Callable[..., Any])
 _BLAS_LIMIT: list[Any] = []
@@ -41,20 +42,16 @@ def _setup() -> None:
 
 
 def user_errors(fn: F) -> F:
-    """Turn :class:`HddbenchError` into one line on stderr and its exit code."""
+    """Turn any exception into one line on stderr and its exit code (hddbench.cli_errors)."""
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return fn(*args, **kwargs)
-        except HddbenchError as exc:
-            err_console.print(
-                f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True
-            )
-            raise typer.Exit(exc.exit_code) from None
-        except KeyboardInterrupt:
-            err_console.print("interrupted; nothing was written")
-            raise typer.Exit(130) from None
+        except PASS_THROUGH:
+            raise
+        except (Exception, KeyboardInterrupt) as exc:
+            raise typer.Exit(report_error(exc, err_console)) from None
 
     return wrapper  # type: ignore[return-value]
 
@@ -139,21 +136,19 @@ def simulate(
         return
     from . import api
     from .config import load_experiment
+    from .output_folders import default_folder, reserve
 
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     if cases:
         cfg = cfg.with_cases(cases)
-    out_dir = out or Path("results") / cfg.name
-    if out_dir.exists() and not force:
-        from .errors import ResultsError
-
-        raise ResultsError(f"{out_dir} already exists; choose another --out or pass --force")
-    with _progress_bar() as bar:
-        task = bar.add_task(
-            f"{cfg.name}: {len(cfg.plants)} cases x {cfg.simulation.seeds} seeds", total=1.0
-        )
-        result = api.run_config(cfg, progress=lambda d, n: bar.update(task, completed=d / n))
-    result.save(out_dir, force=force, report=report)
+    out_dir = out or default_folder(cfg.name, source=cfg.source, key="name")
+    with reserve(out_dir, force):  # before computing: a second run to out_dir stops at once
+        with _progress_bar() as bar:
+            task = bar.add_task(
+                f"{cfg.name}: {len(cfg.plants)} cases x {cfg.simulation.seeds} seeds", total=1.0
+            )
+            result = api.run_config(cfg, progress=lambda d, n: bar.update(task, completed=d / n))
+        result.save(out_dir, force=force, report=report)
     print_metrics_table(
         result.metrics,
         f"{cfg.name} ({cfg.simulation.revolutions} revolutions, "
@@ -171,9 +166,10 @@ def design(
 ) -> None:
     """Design a controller; print its summary; write design.json and controller.mat."""
     from . import api
+    from .output_folders import default_folder
 
     ctrl, plants = api.design_with_plants(config)
-    out_dir = out or Path("results") / f"design-{ctrl.name}"
+    out_dir = out or default_folder(ctrl.name, "design-", source=str(config), key="name")
     rec = api.save_design(ctrl, out_dir, plants, force=force)
     _print_design(rec)
     console.print(f"wrote {out_dir}/design.json and controller.mat")

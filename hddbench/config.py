@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -51,7 +52,7 @@ DEFAULT_DESIGN_PLANT = "nss-v1"
 class StrictModel(BaseModel):
     """Base of every config section: unknown keys are errors."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 # --------------------------------------------------------------------------- sections
@@ -139,25 +140,105 @@ class ExperimentFile(StrictModel):
     controller: str | dict[str, Any]
     simulation: SimulationSettings = SimulationSettings()
 
+    @field_validator("name")
+    @classmethod
+    def _plain_name(cls, v: str) -> str:
+        return _check_plain_name(v)
+
+
+def _check_plain_name(value: str) -> str:
+    """A name that becomes a folder or file name (``results/<name>``): see output_folders."""
+    from .output_folders import name_problem
+
+    problem = name_problem(value)
+    if problem is not None:
+        raise ValueError(f"{problem}; it names the results folder")
+    return value
+
 
 # --------------------------------------------------------------------------- loading
+#: Largest config file read [bytes] and deepest nesting of its mappings and lists.
+MAX_YAML_BYTES = 4 * 1024 * 1024
+MAX_YAML_DEPTH = 32
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a key given twice in one mapping."""
+
+
+def _no_duplicate_keys(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
+    seen: set[Any] = set()
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            continue
+        key = loader.construct_object(key_node, deep=True)
+        try:
+            duplicate = key in seen
+            seen.add(key)
+        except TypeError:  # unhashable: construct_mapping reports it
+            continue
+        if duplicate:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r} (each key may appear once)",
+                key_node.start_mark)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _no_duplicate_keys)
+
+
+def _check_values(data: Any, source: str) -> None:
+    """Refuse nesting deeper than MAX_YAML_DEPTH and non-finite numbers (naming their key)."""
+    stack: list[tuple[Any, tuple[str, ...]]] = [(data, ())]
+    while stack:
+        value, where = stack.pop()
+        if len(where) > MAX_YAML_DEPTH:
+            raise ConfigError(f"nested more than {MAX_YAML_DEPTH} levels deep", source,
+                              ".".join(where[:3]) + " ...")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"must be a finite number (got {value})", source,
+                              ".".join(where) or None)
+        if isinstance(value, dict):
+            stack.extend((v, (*where, str(k))) for k, v in value.items())
+        elif isinstance(value, list):
+            stack.extend((v, (*where, str(i))) for i, v in enumerate(value))
+
+
 def load_yaml(path: Path) -> dict[str, Any]:
-    """Parse a YAML mapping; a missing file or a syntax error names the file (and line)."""
+    """Parse a YAML mapping; a missing file or a syntax error names the file (and line).
+
+    Also refused, naming the file: a file over 4 MiB, text that is not UTF-8, a key given
+    twice, nesting deeper than 32 levels, and non-finite numbers (``.inf``, ``.nan``).
+    """
+    path = Path(path)
     try:
-        text = path.read_text()
+        if path.is_file() and path.stat().st_size > MAX_YAML_BYTES:
+            raise ConfigError(f"file is larger than {MAX_YAML_BYTES // 2**20} MiB: not a config",
+                              str(path))
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise ConfigError("file not found", str(path)) from None
     except OSError as exc:
         raise ConfigError(f"cannot read file ({exc.strerror})", str(path)) from None
     try:
-        data = yaml.safe_load(text)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ConfigError(f"not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line}); save "
+                          "the file as UTF-8", str(path)) from None
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc)
         raise ConfigError(f"invalid YAML{where}: {problem}", str(path)) from None
+    except RecursionError:
+        raise ConfigError(f"invalid YAML: nested more than {MAX_YAML_DEPTH} levels deep",
+                          str(path)) from None
     if not isinstance(data, dict):
         raise ConfigError("the file must hold a YAML mapping (key: value lines)", str(path))
+    _check_values(data, str(path))
     return data
 
 
@@ -346,6 +427,11 @@ def _controller_spec(data: dict[str, Any], source: str, prefix: str) -> Controll
             unknown_name_message("controller kind", kind, kinds), source, f"{prefix}kind".strip(".")
         )
     cfg = validate(controller_kind(kind).config_model, data, source, prefix.rstrip("."))
+    name = getattr(cfg, "name", None)
+    if name is not None:
+        from .output_folders import check_name
+
+        check_name(name, source, f"{prefix}name")
     return ControllerSpec(kind, cfg, source, design_plant)
 
 

@@ -8,12 +8,22 @@ library caller can catch ``ValueError`` as usual.
 from __future__ import annotations
 
 __all__ = [
+    "EXIT_REGRESSION",
+    "EXIT_USER",
+    "EXIT_INTERNAL",
     "HddbenchError",
     "ConfigError",
     "DesignError",
     "SimulationError",
     "ResultsError",
 ]
+
+
+#: Exit codes of the command line: a regression found by ``check``; a user error (bad input,
+#: unusable files, a failed design); an internal error (a bug: the traceback is saved).
+EXIT_REGRESSION = 1
+EXIT_USER = 2
+EXIT_INTERNAL = 3
 
 
 class HddbenchError(Exception):

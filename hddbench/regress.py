@@ -40,6 +40,7 @@ from pydantic import Field
 from .config import StrictModel, load_yaml, validate
 from .errors import ConfigError, HddbenchError, ResultsError
 from .metrics import METRICS
+from .output_folders import name_problem
 from .registry import unknown_name_message
 from .results import API_VERSION, now_iso, read_json, read_run, write_json
 
@@ -178,10 +179,16 @@ def snapshot(run_dir: Path) -> dict[str, Any]:
     metrics = read_json(run_dir / "metrics.json")
     names = _metric_names(metrics, str(run_dir))
     summary = metrics["summary"]
+    experiment = run.get("experiment", (run.get("config") or {}).get("name"))
+    if experiment is not None and name_problem(experiment) is not None:
+        raise ResultsError(
+            f"{run_dir / 'run.json'}: experiment {experiment!r} is not a plain name "
+            f"({name_problem(experiment)})"
+        )
     return {
         "format": BASELINE_FORMAT,
         "api_version": run["api_version"],
-        "experiment": run.get("experiment", run.get("config", {}).get("name")),
+        "experiment": experiment,
         "config_hash": run["config_hash"],
         "created": now_iso(),
         "source_run": {
@@ -253,21 +260,52 @@ def write_baseline(record: dict[str, Any], path: Path, force: bool = False) -> P
         ``path`` exists and ``force`` is False.
     """
     path = Path(path)
-    if path.exists() and not force:
-        raise ResultsError(
-            f"{path} already exists; pass --force (or use `hddbench check --update`) to replace it"
-        )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    if os.path.lexists(path):
+        if not force:
+            raise ResultsError(
+                f"{path} already exists; pass --force (or use `hddbench check --update`) to "
+                "replace it"
+            )
+        _check_replaceable_baseline(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from None
     os.close(fd)
     try:
         write_json(Path(tmp), record)
         os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        if force:
+            os.replace(tmp, path)
+        else:  # exclusive: a baseline that appeared meanwhile is never replaced
+            os.link(tmp, path)
+            os.unlink(tmp)
+    except FileExistsError:
+        Path(tmp).unlink(missing_ok=True)
+        raise ResultsError(f"{path} appeared while this baseline was written; left it") from None
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}; nothing written") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _check_replaceable_baseline(path: Path) -> None:
+    """``--force`` replaces a baseline file only, never another file or a folder."""
+    if path.is_symlink() or not path.is_file():
+        raise ResultsError(f"{path} is not a baseline file (a folder or a link): left untouched")
+    try:
+        data = read_json(path)
+    except ResultsError:
+        data = None
+    if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT:
+        raise ResultsError(
+            f"{path} is not an hddbench baseline (no format: {BASELINE_FORMAT}): --force "
+            "replaces only baselines; it was left untouched"
+        )
 
 
 # --------------------------------------------------------------------------- comparison
@@ -528,6 +566,11 @@ def _baseline_path(baseline: Path | None, experiment: str | None, baselines_dir:
         return Path(baseline)
     if not experiment:
         raise ResultsError("the run names no experiment: give --baseline FILE")
+    if name_problem(experiment) is not None:
+        raise ResultsError(
+            f"the run's experiment name {experiment!r} is not a plain name "
+            f"({name_problem(experiment)}): give --baseline FILE"
+        )
     return Path(baselines_dir) / f"{experiment}.json"
 
 

@@ -395,7 +395,9 @@ def rebuild_report(run_dir: Path) -> Path:
     """
     run_dir = Path(run_dir)
     read_run(run_dir, RUN_INPUTS)
-    with atomic_directory(run_dir, force=True) as tmp:
+    # the staged copy keeps every stored file, so a complete run folder of this api_version
+    # (read_run above) may be rebuilt even when it predates the output marker
+    with atomic_directory(run_dir, force=True, require_marker=False) as tmp:
         _stage_copy(run_dir, tmp)
         write_report(tmp)
     return run_dir / "report.md"
@@ -446,7 +448,7 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
         row += [nomc.get(m) for m in _COMPARE_NOMINAL]
         row += [s["worst"].get(m) for m in ("gain_margin_db", "phase_margin_deg")]
         rows.append(row)
-    with atomic_directory(Path(out_dir), force) as tmp:
+    with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
         with (tmp / "compare.csv").open("w", newline="") as fh:
             wr = csv.writer(fh)
             wr.writerow(head)

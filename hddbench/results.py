@@ -12,15 +12,14 @@ import contextlib
 import json
 import os
 import platform
-import shutil
 import subprocess
-import tempfile
 from collections.abc import Iterator
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 from .errors import ResultsError
+from .output_folders import staged_folder
 
 __all__ = [
     "API_VERSION",
@@ -45,42 +44,39 @@ def write_json(path: Path, data: Any) -> None:
 def read_json(path: Path) -> Any:
     """Load a JSON file, naming the file on failure."""
     try:
-        return json.loads(Path(path).read_text())
+        return json.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ResultsError(f"{path}: file not found") from None
     except json.JSONDecodeError as exc:
         raise ResultsError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    except UnicodeDecodeError as exc:
+        raise ResultsError(f"{path}: not valid JSON (not UTF-8 text at byte {exc.start})") from None
+    except RecursionError:
+        raise ResultsError(f"{path}: not valid JSON (nested too deeply)") from None
+    except OSError as exc:
+        raise ResultsError(f"{path}: cannot read ({exc.strerror or exc})") from None
 
 
 @contextlib.contextmanager
-def atomic_directory(target: Path, force: bool = False) -> Iterator[Path]:
+def atomic_directory(
+    target: Path, force: bool = False, kind: str = "simulate", require_marker: bool = True
+) -> Iterator[Path]:
     """Yield a temporary folder that becomes ``target`` when the block ends without error.
+
+    See :mod:`hddbench.output_folders`: ``target`` is locked for this process, ``force``
+    replaces only a folder hddbench wrote (its marker records ``kind`` and :data:`API_VERSION`),
+    and a folder that appeared meanwhile is never deleted.
 
     Raises
     ------
     ResultsError
-        If ``target`` exists and ``force`` is False (nothing already computed is lost).
+        If ``target`` exists and ``force`` is False (nothing already computed is lost), or it
+        is not hddbench's to replace, or another run is writing it.
     """
-    target = Path(target)
-    if target.exists() and not force:
-        raise ResultsError(
-            f"{target} already exists; choose another --out or pass --force to replace it"
-        )
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
-    tmp.chmod(0o755)
-    try:
+    with staged_folder(
+        target, force, kind=kind, api_version=API_VERSION, require_marker=require_marker
+    ) as tmp:
         yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    old = None
-    if target.exists():
-        old = target.with_name(f".{target.name}.old-{os.getpid()}")
-        target.rename(old)
-    tmp.rename(target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def _git_commit() -> str | None:
@@ -156,6 +152,8 @@ def read_run(run_dir: Path, required: tuple[str, ...] = REQUIRED_RUN_FILES) -> d
     if missing:
         raise ResultsError(f"{run_dir} is not a complete run folder: missing {', '.join(missing)}")
     run = read_json(run_dir / "run.json")
+    if not isinstance(run, dict):
+        raise ResultsError(f"{run_dir / 'run.json'}: not a run record (a JSON object)")
     api = run.get("api_version")
     if api != API_VERSION:
         raise ResultsError(

@@ -61,7 +61,9 @@ def run_sweep_command(experiment: Path, perturb: str, *, out: Path | None, execu
     spec = load_perturbation(perturb)
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     plan = plan_sweep(cfg, spec, chunk_size)
-    out_dir = out or Path("results") / f"{cfg.name}-sweep"
+    from ..output_folders import default_folder
+
+    out_dir = out or default_folder(cfg.name, suffix="-sweep", source=cfg.source, key="name")
     store = ChunkStore(partial_root(out_dir), plan.key)
     bar = sweep_progress(err_console, disable=not sys.stderr.isatty())
     task: Any = None

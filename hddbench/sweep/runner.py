@@ -25,6 +25,7 @@ import yaml
 from ..config import RunConfig, config_hash
 from ..errors import ResultsError, SimulationError
 from ..metrics import evaluation_start
+from ..output_folders import reserve
 from ..results import atomic_directory, now_iso, provenance, write_json
 from .cases import SweepCase, expand_cases
 from .compute import ChunkResult, SweepContext
@@ -140,7 +141,7 @@ def _write_folder(plan: SweepPlan, out_dir: Path, force: bool, ctx: SweepContext
     from ..run import write_design
 
     cfg = plan.config
-    with atomic_directory(out_dir, force) as tmp:
+    with atomic_directory(out_dir, force, kind="sweep") as tmp:
         (tmp / "config.yaml").write_text(yaml.safe_dump(cfg.resolved(), sort_keys=False))
         (tmp / "perturbation.yaml").write_text(
             yaml.safe_dump(plan.spec.canonical(), sort_keys=False))
@@ -210,8 +211,16 @@ def run_sweep(
     t0 = time.perf_counter()
     started = now_iso()
     out_dir = Path(out_dir)
-    if out_dir.exists() and not force:
-        raise ResultsError(f"{out_dir} already exists; choose another --out or pass --force")
+    with reserve(out_dir, force):  # one writer per folder (and its chunk store), from the start
+        return _run_reserved(plan, out_dir, executor, address, workers, timeout_s, resume, force,
+                             plots, progress, on_chunk, t0, started)
+
+
+def _run_reserved(plan: SweepPlan, out_dir: Path, executor: str | Executor, address: str | None,
+                  workers: int | None, timeout_s: float, resume: bool, force: bool, plots: bool,
+                  progress: Callable[[int, int], None] | None,
+                  on_chunk: Callable[[ChunkResult], None] | None, t0: float,
+                  started: str) -> SweepOutput:
     store = ChunkStore(partial_root(out_dir), plan.key)
     chunks = plan.chunks()
     done = set(store.finished()) & {cid for cid, _ in chunks}
