@@ -199,7 +199,7 @@ def test_baseline_force_replaces_only_a_baseline(tmp_path):
     assert runner.invoke(app, ["baseline", str(run), "--to", str(good), "--force"]).exit_code == 0
 
 
-# ----------------------------------------------------------------------------- finding 1: one writer
+# ------------------------------------------------------------------ finding 1: one writer
 def test_a_second_run_to_a_folder_being_written_stops_at_once(tmp_path):
     exp = _experiment(tmp_path)
     out = tmp_path / "run"
@@ -307,7 +307,7 @@ def test_a_killed_run_leaves_only_a_temporary_folder_that_the_next_run_removes(t
     assert not left[0].exists()
 
 
-# ----------------------------------------------------------------------------- full / read-only disk
+# ------------------------------------------------------------------ full / read-only disk
 @pytest.mark.parametrize("err", [errno.ENOSPC, errno.EROFS, errno.EACCES])
 def test_a_disk_that_cannot_be_written_is_one_line_and_leaves_nothing(tmp_path, monkeypatch, err):
     import numpy as np
