@@ -20,10 +20,17 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+)
 
 from .disturbances import DisturbanceSpec, SourceSettings
 from .errors import ConfigError
@@ -32,6 +39,7 @@ from .registry import unknown_name_message
 
 __all__ = [
     "StrictModel",
+    "PlainName",
     "SimulationSettings",
     "ExperimentFile",
     "RunConfig",
@@ -47,6 +55,20 @@ __all__ = [
 ]
 
 DEFAULT_DESIGN_PLANT = "nss-v1"
+
+
+def _check_plain_name(value: str) -> str:
+    """A name that becomes a folder or file name (``results/<name>``): see output_folders."""
+    from .output_folders import name_problem
+
+    problem = name_problem(value)
+    if problem is not None:
+        raise ValueError(f"{problem}; it names the results folder")
+    return value
+
+
+#: An experiment name: a plain name (no path separators, no '..', not empty, no leading dot).
+PlainName = Annotated[str, AfterValidator(_check_plain_name)]
 
 
 class StrictModel(BaseModel):
@@ -133,27 +155,12 @@ class ReplayConfig(StrictModel):
 class ExperimentFile(StrictModel):
     """The top level of an experiment YAML."""
 
-    name: str
+    name: PlainName
     description: str = ""
     plant: str | PlantSelection
     disturbances: str | DisturbanceConfig | ReplayConfig = "nss"
     controller: str | dict[str, Any]
     simulation: SimulationSettings = SimulationSettings()
-
-    @field_validator("name")
-    @classmethod
-    def _plain_name(cls, v: str) -> str:
-        return _check_plain_name(v)
-
-
-def _check_plain_name(value: str) -> str:
-    """A name that becomes a folder or file name (``results/<name>``): see output_folders."""
-    from .output_folders import name_problem
-
-    problem = name_problem(value)
-    if problem is not None:
-        raise ValueError(f"{problem}; it names the results folder")
-    return value
 
 
 # --------------------------------------------------------------------------- loading

@@ -7,7 +7,7 @@ from typing import Any
 
 from rich.table import Table
 
-from ..errors import ConfigError, ResultsError
+from ..errors import ConfigError
 from .evaluate import SEEK_METRICS
 
 __all__ = ["simulate_seek_command", "print_seek_table"]
@@ -48,6 +48,7 @@ def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: in
                           seeds: int | None, cases: str | None, force: bool, report: bool,
                           console: Any, err_console: Any) -> None:
     """The body of ``hddbench simulate`` for a seek experiment."""
+    from ..output_folders import default_folder, reserve
     from .config import load_seek_experiment
     from .run import run_seek, write_seek_run
 
@@ -57,11 +58,10 @@ def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: in
     cfg = load_seek_experiment(experiment).with_seeds(seeds)
     if cases:
         cfg = cfg.with_cases(cases)
-    out_dir = out or Path("results") / cfg.name
-    if out_dir.exists() and not force:
-        raise ResultsError(f"{out_dir} already exists; choose another --out or pass --force")
-    output = run_seek(cfg)
-    write_seek_run(output, out_dir, force=force, report=report)
+    out_dir = out or default_folder(cfg.name, source=cfg.source, key="name")
+    with reserve(out_dir, force):  # before computing: a second run to out_dir stops at once
+        output = run_seek(cfg)
+        write_seek_run(output, out_dir, force=force, report=report)
     print_seek_table(output.metrics, f"{cfg.name} (seek, {len(cfg.plants)} cases, "
                      f"{output.elapsed_s:.2f} s)", console, err_console)
     console.print(f"wrote {out_dir}")

@@ -29,6 +29,7 @@ from pydantic import Field, field_validator, model_validator
 from ..config import (
     ControllerSpec,
     DisturbanceConfig,
+    PlainName,
     PlantSelection,
     ReplayConfig,
     StrictModel,
@@ -159,7 +160,7 @@ class SeekSimulation(StrictModel):
 class SeekExperimentFile(StrictModel):
     """The top level of a seek experiment YAML."""
 
-    name: str
+    name: PlainName
     task: Literal["seek"]
     description: str = ""
     plant: str | PlantSelection

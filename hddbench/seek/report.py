@@ -195,7 +195,8 @@ def rebuild_seek_report(run_dir: Path) -> Path:
 
     run_dir = Path(run_dir)
     read_run(run_dir, SEEK_RUN_INPUTS)
-    with atomic_directory(run_dir, force=True) as tmp:
+    # a staged copy of every stored file: a complete run folder may predate the output marker
+    with atomic_directory(run_dir, force=True, require_marker=False) as tmp:
         _stage_copy(run_dir, tmp)
         for name in SEEK_REPORT_FILES:
             (tmp / name).unlink(missing_ok=True)
@@ -229,7 +230,7 @@ def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
             v = s["worst"]["seek_time_ms"]
             worst_st.append(np.nan if v is None else v)
         bars.append((name, list(metrics["by_input"]), np.array(worst_st)))
-    with atomic_directory(Path(out_dir), force) as tmp:
+    with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
         with (tmp / "compare.csv").open("w", newline="") as fh:
             wr = csv.writer(fh)
             wr.writerow(head)
