@@ -208,6 +208,12 @@ def _print_design(rec: dict[str, Any]) -> None:
     ):
         if key in rec:
             console.print(f"  {key}: {_compact(rec[key])}", highlight=False, soft_wrap=True)
+    if "controller_order_full" in rec:
+        console.print(
+            f"  controller order: {rec['controller_order_full']} from the synthesis, "
+            f"{rec['controller_order']} after minimal realisation (tol {rec['minreal_tol']:.3g})",
+            highlight=False,
+        )
     for w in rec.get("warnings", []):
         err_console.print(f"[yellow]warning:[/] {w}")
     st = rec["stability"]

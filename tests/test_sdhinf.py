@@ -127,7 +127,10 @@ def test_implementation_table_of_the_paper_setting(paper_design) -> None:
         # the GHF is the most free hold; a direct design beats the GHF-derived implementation
         assert info["gamma_opt"] <= row["direct_design_gamma"] * (1 + 1e-4)
         assert row["direct_design_gamma"] <= row["closed_loop_hinf"] * (1 + 1e-4)
-    assert np.asarray(info["hold_function"]).shape == (32, info["controller_order"] + 1)
+    # minimal realisation: the 7 delay-spill states of the lifting (20 us = 6.4 of 32 cells)
+    # cancel, leaving the 7 plant-and-weight states; H(t) spans 6 directions of xhat
+    assert (info["controller_order_full"], info["controller_order"]) == (14, 7)
+    assert np.asarray(info["hold_function"]).shape == (32, 6)
     json.dumps(info)
 
 

@@ -101,6 +101,9 @@ class SdhinfConfig(BaseModel):
     cells: int = Field(32, ge=1, le=256, description="Nf hold/w cells per period")
     gamma_factor: float = Field(1.02, ge=1.0, description="design gamma / gamma_opt")
     gamma_rtol: float = Field(1e-4, gt=0, lt=0.1, description="bisection tolerance (relative)")
+    minreal_tol: float = Field(
+        1e-7, gt=0, lt=1e-2, description="rank tolerance of the minimal realisation (relative)"
+    )
     # implementation
     implementation: str = Field("ghf", description="ghf, single-rate, uniform-<r>, nonuniform-<r>")
     direct: bool = Field(False, description="return the direct design at the implementation's hold")

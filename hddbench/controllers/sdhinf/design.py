@@ -21,8 +21,10 @@ from ...errors import DesignError
 from ...lifting import SampledDataPlant, lift_sampled_data, uniform_boundaries
 from ...plants import Plant, PlantSet, load_plant_set
 from ..base import Controller, HoldSchedule
+from ..minimal import minimal_realisation
 from ._threads import single_threaded_blas
 from .config import STANDARD_IMPLEMENTATIONS, SdhinfConfig
+from .coordinates import hold_flatness, principal_hold, state_covariance
 from .design_model import build_design_model
 from .generalised_plant import build_generalised_plant
 from .holds import (
@@ -91,6 +93,41 @@ def to_controller(
     )
 
 
+#: Largest relative change of the controller's frequency response a reduction may cause.
+_MINREAL_RESPONSE_RTOL = 1e-6
+
+
+def _response(K: LiftedController, z: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    eye = np.eye(K.order)
+    return np.stack([K.Ck @ np.linalg.solve(zk * eye - K.Ak, K.Bk) + K.Dk for zk in z])
+
+
+def minimal_controller(K: LiftedController, tol: float) -> LiftedController:
+    """The minimal realisation of a lifted controller (:mod:`hddbench.controllers.minimal`).
+
+    Checked: the response on 64 points of the unit circle (off the poles) must agree with the
+    full controller's to 1e-6 of its peak.
+
+    Raises
+    ------
+    DesignError
+        When the reduction changed the controller (``minreal_tol`` too loose).
+    """
+    red = minimal_realisation(K.Ak, K.Bk, K.Ck, K.Dk, tol)
+    Km = LiftedController(red.A, red.B, red.C, red.D)
+    if Km.order == K.order:
+        return K
+    z = np.exp(1j * (np.linspace(0.0, np.pi, 64) + 1e-3))
+    full, reduced = _response(K, z), _response(Km, z)
+    peak = float(np.max(np.abs(full)))
+    if np.max(np.abs(full - reduced)) > _MINREAL_RESPONSE_RTOL * max(peak, 1e-300):
+        raise DesignError(
+            f"the minimal realisation (tol {tol:.3g}) changed the controller's frequency "
+            f"response: lower minreal_tol"
+        )
+    return Km
+
+
 def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
@@ -111,7 +148,10 @@ def design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
     Controller
         The implementation ``cfg.implementation`` (or its direct design when ``cfg.direct``),
         with ``info`` keys ``parameters``, ``gamma_opt``, ``gamma_achieved``, ``iterations``,
-        ``cells``, ``hold_function`` (Nf x n_c) and ``implementations`` (per name:
+        ``cells``, ``controller_order_full`` (sb10dd's order) and ``controller_order`` (the
+        minimal realisation's, :mod:`hddbench.controllers.minimal`, which every figure below
+        and the returned controller use), ``hold_function`` (Nf x rank, the principal hold of
+        :mod:`.coordinates`), ``hold_flatness`` and ``implementations`` (per name:
         ``segments``, ``sigma_max_error``, ``closed_loop_hinf``, ``direct_design_gamma``).
 
     Raises
@@ -133,18 +173,20 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
     fine = tuple([1.0 / Nf] * Nf)
     ghf_problem = lifted_problem(gp, Ts, Nf, fine)
     ghf = synthesise(ghf_problem, cfg.gamma_factor, cfg.gamma_rtol)
-    K = ghf.controller
+    K = minimal_controller(ghf.controller, cfg.minreal_tol)
     H = hold_function(K)
     nk = K.order
     cells = uniform_boundaries(Nf)
+    # Segments, J and sigma_max in the realisation-free principal coordinates (.coordinates).
+    Hp = principal_hold(H, state_covariance(ghf_problem, K))
     Ap, Bp = _observable_coordinates(model, Ts)
-    quality = HoldQuality(Ap, Bp, Ts, H, cells)
+    quality = HoldQuality(Ap, Bp, Ts, Hp, cells)
     names = list(STANDARD_IMPLEMENTATIONS) if cfg.table else []
     if cfg.implementation not in names:
         names.append(cfg.implementation)
     impls: dict[str, Implementation] = {}
     for name in names:
-        segs = fine if name == "ghf" else implementation_segments(name, cfg, H, quality)
+        segs = fine if name == "ghf" else implementation_segments(name, cfg, Hp, quality)
         Hc = average_hold(H, cells, segs)
         Kimpl = LiftedController(K.Ak, K.Bk, Hc[:, :nk], Hc[:, nk:])
         problem = ghf_problem if name == "ghf" else lifted_problem(gp, Ts, Nf, segs)
@@ -158,7 +200,7 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
                     raise DesignError(f"direct design at the '{name}' hold: {exc}") from None
                 direct = None
         impls[name] = Implementation(
-            name, segs, Kimpl, quality.sigma_max(segs), hold_error_j(H, cells, segs), norm, direct
+            name, segs, Kimpl, quality.sigma_max(segs), hold_error_j(Hp, cells, segs), norm, direct
         )
     chosen = impls[cfg.implementation]
     info: dict[str, Any] = {
@@ -170,8 +212,12 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
         "gamma_achieved": ghf.gamma_achieved,
         "iterations": ghf.iterations,
         "cells": Nf,
+        "controller_order_full": ghf.controller.order,
         "controller_order": nk,
-        "hold_function": H.tolist(),
+        "minreal_tol": cfg.minreal_tol,
+        "hold_function": Hp.tolist(),
+        "hold_coordinates": "principal directions of xhat = [x_c; y] (unit closed-loop covariance)",
+        "hold_flatness": hold_flatness(Hp),
         "implementation": cfg.implementation,
         "direct": cfg.direct,
         "implementations": {
@@ -190,7 +236,7 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
     if cfg.direct:
         if chosen.direct is None:
             raise DesignError(f"direct design at the '{chosen.name}' hold failed")
-        Kout = chosen.direct.controller
+        Kout = minimal_controller(chosen.direct.controller, cfg.minreal_tol)
         info["gamma_returned"] = chosen.direct.gamma_achieved
     else:
         Kout = chosen.controller
