@@ -321,6 +321,8 @@ class SampledDataPlant:
     sensor_noise : float
         Weight ``sigma`` of the discrete measurement noise ``v`` (time normalised to Ts = 1);
         it keeps the lifted ``D21`` of full row rank.
+    cost_sees_delay : bool
+        The penalty ``D12 u`` acts on the delayed input ``u(t - delay)`` (default: on ``u(t)``).
     """
 
     A: NDArray[np.float64]
@@ -332,6 +334,7 @@ class SampledDataPlant:
     C2: NDArray[np.float64]
     delay: float = 0.0
     sensor_noise: float = 1e-2
+    cost_sees_delay: bool = False
 
     @property
     def order(self) -> int:
@@ -454,7 +457,8 @@ def lift_sampled_data(
     D12 = np.asarray(plant.D12, float)
     # Cell input v = [u delayed (1), u now (1), w (nw)].
     Bv = np.hstack([B2_n, np.zeros((n, 1)), B1_n])
-    Dv = np.hstack([np.zeros((C1.shape[0], 1)), D12, D11])
+    zero = np.zeros((C1.shape[0], 1))
+    Dv = np.hstack([D12, zero, D11] if plant.cost_sees_delay else [zero, D12, D11])
     X = np.zeros((n, N))
     X[:, ix : ix + n] = np.eye(n)
     rows = []

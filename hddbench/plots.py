@@ -482,7 +482,7 @@ def plot_generalized_hold(path: Path, H: NDArray, segments: NDArray, sample_time
     seg_t = np.concatenate([[0.0], np.cumsum(segments)]) * sample_time * 1e6
     for n, j in enumerate(keep):
         colour = f"C{n}"
-        ax.stairs(H[:, j], cell_t, color=colour, lw=1.4, label=f"H(t), entry {j + 1} of xhat")
+        ax.stairs(H[:, j], cell_t, color=colour, lw=1.4, label=f"H(t), column {j + 1}")
         ax.stairs(avg[:, j], seg_t, color=colour, lw=1.0, ls="--")
     for t in seg_t:
         ax.axvline(t, color="0.75", lw=0.6, zorder=0)

@@ -278,3 +278,56 @@ def test_nss_v1_implementation_table_orders_like_the_paper(nss_design) -> None:
     sig = {k: v["sigma_max_error"] for k, v in info["implementations"].items()}
     assert sig["uniform-4"] < sig["uniform-2"] < sig["single-rate"]
     json.dumps(info)
+
+
+def _transfer(A, B, C, s):
+    return C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B)
+
+
+def test_plant_input_uncertainty_channel_is_eta_wt_on_the_plant_input(di) -> None:
+    """z1 = eta Wt u_p with w1 at the plant input: u -> z1 is eta Wt, w1 -> y is P, and the
+    effort row is z3 = effort u; the default reading keeps z1 = eta u."""
+    from hddbench.controllers.sdhinf.generalised_plant import uncertainty_weight
+
+    Ts = di.timing.sample_time
+    cfg = SdhinfConfig(uncertainty_channel="plant-input", effort=0.01, eta=2.0)
+    w = cfg.weights(Ts)
+    gp = build_generalised_plant(w, di.nominal, Ts)
+    At, Bt, Ct, _ = uncertainty_weight(w)
+    P = di.nominal
+    for f in (100.0, 4000.0, 4800.0):
+        s = 2j * np.pi * f
+        wt = _transfer(At, Bt, Ct, s)[0, 0]
+        p = _transfer(P.A, P.B, P.C, s)[0, 0]
+        assert _transfer(gp.A, gp.B2, gp.C1, s)[0, 0] == pytest.approx(2.0 * wt, rel=1e-9)
+        assert _transfer(gp.A, gp.B1[:, :1], gp.C2, s)[0, 0] == pytest.approx(p, rel=1e-9)
+        assert _transfer(gp.A, gp.B1[:, :1], gp.C1[:1], s)[0, 0] == pytest.approx(0.0, abs=1e-12)
+    assert gp.D12[:, 0].tolist() == [0.0, 0.0, 0.01]
+    default = build_generalised_plant(SdhinfConfig().weights(Ts), P, Ts)
+    assert default.D12[:, 0].tolist() == [1.0, 0.0]
+
+
+def test_design_delay_key_and_delay_errors(di) -> None:
+    info = design(SdhinfConfig(cells=16, delay=0.0, table=False, implementation="ghf"), di).info
+    assert info["controller_order_full"] == info["controller_order"] == 7  # no spill states
+    with pytest.raises(DesignError, match="must be below Ts"):
+        design(SdhinfConfig(cells=16, delay=1e-4, table=False), di)
+    # every hold value must be penalised in its own period (sb10dd's D12 rank)
+    with pytest.raises(DesignError, match="D12"):
+        design(SdhinfConfig(cells=16, uncertainty_channel="plant-input", table=False), di)
+
+
+def test_paper_config_reading_gives_the_papers_order_and_sigma_ratio(di) -> None:
+    """The shipped paper config (benchmarks/study_ohno_hara.py's closest reading): order 6 and
+    sigma_max(M - Btilde Hc) nonuniform / uniform near the paper's 0.080 / 0.367 = 0.22."""
+    import sys
+
+    sys.path.insert(0, str(CONFIGS.parents[1] / "benchmarks"))
+    import study_ohno_hara
+
+    row = study_ohno_hara.study_row(study_ohno_hara.paper_config(), {})
+    assert row["order"] == 6 and row["order_full"] == 14
+    assert 0.15 < row["ratio"] < 0.3
+    assert row["split"][0] == pytest.approx(0.05, abs=1e-6)  # short first segment: not Fig. 8
+    bad = study_ohno_hara.study_row(study_ohno_hara.paper_config(), {"effort": 0.0})
+    assert "D12 does not have full column rank" in bad["error"]

@@ -17,8 +17,13 @@ zeta2: 0.05
 omega2: 30159.289474462014        # 2 pi 4800 [rad/s]
 k3: 25200.0                       # [rad/s]
 omega3: 25000.0                   # [rad/s]
+# Fig. 2 reading: the closest of benchmarks/study_ohno_hara.py (order 6 and
+# sigma_max(M - Btilde Hc) ratio 0.21 as in the paper; README "Sampled-data H-inf"):
+# w1 at the plant input, z1 = eta Wt u_p, plus a small direct control penalty z3 = effort u
+uncertainty_channel: plant-input
+effort: 0.01
 # scalar knobs
-eta: 1.0                          # z1 = eta u
+eta: 1.0                          # z1 = eta Wt u_p
 g: 0.316                          # output disturbance g W w2
 d: 80.0                           # torque disturbance w3 / d
 sensor_noise: 0.1                 # discrete measurement noise (ours)

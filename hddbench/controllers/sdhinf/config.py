@@ -97,6 +97,18 @@ class SdhinfConfig(BaseModel):
     g: float = Field(0.316, ge=0, description="output-disturbance scale (w2 through g W)")
     d: float = Field(80.0, gt=0, description="torque-disturbance divisor (w3 / d at the input)")
     sensor_noise: float = Field(0.1, gt=0, description="discrete measurement noise sigma [track]")
+    # readings of the paper's Fig. 2 that it leaves open (defaults: the interconnection of
+    # .generalised_plant; the Ohno-Hara study varies them)
+    uncertainty_channel: Literal["control", "plant-input"] = Field(
+        "control", description="z1 = eta u, or z1 = eta Wt u_p with w1 at the plant input"
+    )
+    effort: float = Field(0.0, ge=0, description="extra control penalty z3 = effort u")
+    delay: float | None = Field(
+        None, ge=0, description="design-model input delay [s] (default: the design model's)"
+    )
+    delay_position: Literal["after-hold", "before-hold"] = Field(
+        "after-hold", description="actuator delay, or computation delay (penalties see it)"
+    )
     # lifting and synthesis
     cells: int = Field(32, ge=1, le=256, description="Nf hold/w cells per period")
     gamma_factor: float = Field(1.02, ge=1.0, description="design gamma / gamma_opt")
@@ -136,4 +148,7 @@ class SdhinfConfig(BaseModel):
             g=self.g,
             d=self.d,
             sensor_noise=self.sensor_noise,
+            uncertainty_channel=self.uncertainty_channel,
+            effort=self.effort,
+            delay_before_hold=self.delay_position == "before-hold",
         )

@@ -11,7 +11,7 @@ its ``B = -Bk`` and ``D = -Dk``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -168,6 +168,13 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
     model = build_design_model(
         cfg.design_model, load_plant_set(cfg.design_plant) if cfg.design_plant else plants
     )
+    if cfg.delay is not None:
+        model = replace(model, delay=cfg.delay)
+    if not 0.0 <= model.delay < Ts:
+        raise DesignError(
+            f"the design model's input delay {model.delay:.6g} s must be below Ts = {Ts:.6g} s "
+            "(the lifting carries at most one period's hold values into the next)"
+        )
     gp = build_generalised_plant(cfg.weights(Ts), model, Ts)
     Nf = cfg.cells
     fine = tuple([1.0 / Nf] * Nf)

@@ -82,7 +82,12 @@ class WeightParameters:
     """Weights and scalar knobs of the generalised plant (SDHINF.md section 6, rad/s units).
 
     ``sections`` are ``(zeta_num, omega_num, zeta_den, omega_den)`` second-order factors of
-    ``Wt``; the first is the paper's ``(z1, w1, z2, w2)``.
+    ``Wt``; the first is the paper's ``(z1, w1, z2, w2)``. ``uncertainty_channel`` is
+    ``"control"`` (``w1`` through ``Wt`` into the plant input, ``z1 = eta u``: the module
+    docstring) or ``"plant-input"`` (``w1`` added to the plant input, ``z1 = eta Wt u_p`` with
+    ``u_p`` the control as it reaches the plant); ``effort`` adds ``z3 = effort u``;
+    ``delay_before_hold`` makes the penalties on ``u`` see it delayed (a computation delay in
+    front of the D/A) instead of as the controller puts it out (an actuator delay behind it).
     """
 
     qe: float
@@ -96,6 +101,9 @@ class WeightParameters:
     g: float
     d: float
     sensor_noise: float
+    uncertainty_channel: str = "control"
+    effort: float = 0.0
+    delay_before_hold: bool = False
 
 
 def second_order_section(
@@ -170,6 +178,7 @@ def _balance_states(sys: SampledDataPlant, period: float) -> SampledDataPlant:
         sys.C2 * t[None, :],
         sys.delay,
         sys.sensor_noise,
+        sys.cost_sees_delay,
     )
 
 
@@ -205,16 +214,32 @@ def build_generalised_plant(
     A[:npl, npl : npl + nt] = Bp @ Ct  # Wt w1 at the plant input
     n = A.shape[0]
     B1 = np.zeros((n, 3))
-    B1[npl : npl + nt, 0:1] = Bt
     B1[npl + nt :, 1:2] = weights.g * Bw
     B1[:npl, 2:3] = Bp / weights.d
     B2 = np.zeros((n, 1))
     B2[:npl] = Bp
     e_row = np.hstack([Cp, np.zeros((1, nt)), Cw])
-    C1 = np.vstack([np.zeros((1, n)), e_row])
-    D12 = np.array([[weights.eta], [0.0]])
+    if weights.uncertainty_channel == "control":
+        B1[npl : npl + nt, 0:1] = Bt
+        z1_row, z1_u = np.zeros((1, n)), weights.eta
+    elif weights.uncertainty_channel == "plant-input":
+        A[:npl, npl : npl + nt] = 0.0
+        B1[:npl, 0:1] = Bp  # w1 at the plant input
+        B2[npl : npl + nt] = Bt  # Wt sees the (delayed) control u_p
+        z1_row = np.zeros((1, n))
+        z1_row[0, npl : npl + nt] = weights.eta * Ct[0]
+        z1_u = 0.0
+    else:
+        raise ValueError(f"unknown uncertainty channel {weights.uncertainty_channel!r}")
+    rows, d12 = [z1_row, e_row], [[z1_u], [0.0]]
+    if weights.effort > 0:
+        rows.append(np.zeros((1, n)))
+        d12.append([weights.effort])
+    C1 = np.vstack(rows)
+    D12 = np.array(d12)
     sys = SampledDataPlant(
-        A, B1, B2, C1, np.zeros((2, 3)), D12, e_row, float(plant.delay), weights.sensor_noise
+        A, B1, B2, C1, np.zeros((C1.shape[0], 3)), D12, e_row, float(plant.delay),
+        weights.sensor_noise, weights.delay_before_hold,
     )
     return _balance_states(sys, period) if balance else sys
 
