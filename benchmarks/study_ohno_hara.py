@@ -44,37 +44,42 @@ from hddbench.plants import load_plant_set
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "controllers" / "sdhinf-ohno-hara.yaml"
 
+#: The reading the designer had before this study (z1 = eta u, no effort term): the
+#: first block varies one assumption at a time from it.
+ORIGINAL = {"uncertainty_channel": "control", "effort": 0.0}
+
 #: (label, keys changed from the paper config). One assumption per row.
 VARIANTS: list[tuple[str, dict[str, Any]]] = [
-    ("as configured", {}),
-    ("sensor_noise 0.1", {"sensor_noise": 0.1}),
-    ("sensor_noise 0.01", {"sensor_noise": 0.01}),
-    ("sensor_noise 0.001", {"sensor_noise": 0.001}),
-    ("sensor_noise 1e-4", {"sensor_noise": 1e-4}),
-    ("delay 0 us", {"delay": 0.0}),
-    ("delay 10 us", {"delay": 10e-6}),
-    ("delay 20 us", {"delay": 20e-6}),
-    ("delay 30 us", {"delay": 30e-6}),
-    ("delay 20 us before the hold", {"delay": 20e-6, "delay_position": "before-hold"}),
-    ("eps Ts 3e-4", {"eps": 3.0}),
-    ("eps Ts 3e-3", {"eps": 30.0}),
-    ("eps Ts 3e-2", {"eps": 300.0}),
-    ("uncertainty z1 = eta Wt u_p, effort 1", {"uncertainty_channel": "plant-input",
+    ("original reading (z1 = eta u, 20 us, sigma 0.1)", dict(ORIGINAL)),
+    ("sensor_noise 0.1", {**ORIGINAL, "sensor_noise": 0.1}),
+    ("sensor_noise 0.01", {**ORIGINAL, "sensor_noise": 0.01}),
+    ("sensor_noise 0.001", {**ORIGINAL, "sensor_noise": 0.001}),
+    ("sensor_noise 1e-4", {**ORIGINAL, "sensor_noise": 1e-4}),
+    ("delay 0 us", {**ORIGINAL, "delay": 0.0}),
+    ("delay 10 us", {**ORIGINAL, "delay": 10e-6}),
+    ("delay 20 us", {**ORIGINAL, "delay": 20e-6}),
+    ("delay 30 us", {**ORIGINAL, "delay": 30e-6}),
+    ("delay 20 us before the hold", {**ORIGINAL, "delay": 20e-6, "delay_position": "before-hold"}),
+    ("eps Ts 3e-4", {**ORIGINAL, "eps": 3.0}),
+    ("eps Ts 3e-3", {**ORIGINAL, "eps": 30.0}),
+    ("eps Ts 3e-2", {**ORIGINAL, "eps": 300.0}),
+    ("uncertainty z1 = eta Wt u_p, effort 1", {**ORIGINAL, "uncertainty_channel": "plant-input",
                                                "effort": 1.0}),
-    ("uncertainty z1 = eta Wt u_p, effort 0.1", {"uncertainty_channel": "plant-input",
+    ("uncertainty z1 = eta Wt u_p, effort 0.1", {**ORIGINAL, "uncertainty_channel": "plant-input",
                                                  "effort": 0.1}),
-    ("uncertainty z1 = eta Wt u_p, effort 0.01", {"uncertainty_channel": "plant-input",
+    ("uncertainty z1 = eta Wt u_p, effort 0.01", {**ORIGINAL, "uncertainty_channel": "plant-input",
                                                   "effort": 0.01}),
-    ("uncertainty z1 = eta Wt u_p, no effort", {"uncertainty_channel": "plant-input"}),
-    ("cells 16", {"cells": 16}),
-    ("cells 64", {"cells": 64}),
-    ("gamma_factor 1.2", {"gamma_factor": 1.2}),
+    ("uncertainty z1 = eta Wt u_p, no effort", {**ORIGINAL, "uncertainty_channel": "plant-input"}),
+    ("cells 16", {**ORIGINAL, "cells": 16}),
+    ("cells 64", {**ORIGINAL, "cells": 64}),
+    ("gamma_factor 1.2", {**ORIGINAL, "gamma_factor": 1.2}),
 ]
 
 #: The same one-at-a-time changes around the closest reading (the uncertainty through Wt at
 #: the plant input, effort 0.01): does a second assumption move H(t) towards Fig. 6?
 _WT = {"uncertainty_channel": "plant-input", "effort": 0.01}
 VARIANTS += [
+    ("paper config as shipped (Wt u_p, effort 0.01)", {}),
     ("Wt u_p, effort 0.01: delay 0 us", {**_WT, "delay": 0.0}),
     ("Wt u_p, effort 0.01: delay 10 us", {**_WT, "delay": 10e-6}),
     ("Wt u_p, effort 0.01: delay 30 us", {**_WT, "delay": 30e-6}),

@@ -122,7 +122,8 @@ def check_assumptions(problem: HinfProblem) -> None:
     if sv12.size < problem.ncon or sv12[-1] <= _RANK_RTOL * max(sv12[0], 1.0):
         raise DesignError(
             "(A2) D12 does not have full column rank: the controlled output z does not penalise "
-            "every control value directly (raise the control penalty eta above 0)"
+            "every hold value within its own period (raise the control penalty eta or effort "
+            "above 0, on u as the controller puts it out)"
         )
     sv21 = svdvals(problem.D21)
     if sv21.size < problem.nmeas or sv21[-1] <= _RANK_RTOL * max(sv21[0], 1.0):
