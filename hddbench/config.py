@@ -439,6 +439,9 @@ def _controller_spec(data: dict[str, Any], source: str, prefix: str) -> Controll
         from .output_folders import check_name
 
         check_name(name, source, f"{prefix}name")
+    with_base = getattr(cfg, "with_base", None)  # files a controller names (kind: discrete)
+    if with_base is not None:
+        cfg = with_base(Path(source).parent, source, prefix.rstrip("."))
     return ControllerSpec(kind, cfg, source, design_plant)
 
 

@@ -38,6 +38,10 @@ __all__ = [
     "benchmark_notches",
     "series",
     "system_matrices",
+    "MatSystem",
+    "MAT_VARIABLES",
+    "load_mat_system",
+    "check_mat_sample_time",
 ]
 
 Matrices = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
@@ -371,3 +375,172 @@ def as_controller(
         )
     A, B, C, D = system_matrices(controller, sample_time, method)
     return Controller.single_rate(A, B, C, D, sample_time, name=name or "controller")
+
+
+# ---------------------------------------------------------------------------------- .mat files
+#: Variable names a controller ``.mat`` file is read with unless ``variables`` renames them.
+MAT_VARIABLES = ("num", "den", "A", "B", "C", "D", "Ts", "hold_segments")
+
+
+@dataclass(frozen=True)
+class MatSystem:
+    """A SISO discrete system read from a MATLAB/Octave ``.mat`` file.
+
+    Attributes
+    ----------
+    A, B, C, D : ndarray
+        State space; ``C`` and ``D`` have one row, or one per entry of ``hold_segments``.
+    sample_time : float or None
+        ``Ts`` [s] when the file holds it (checked against the plant's by the caller).
+    hold_segments : tuple of float or None
+        Fractions of Ts of a lifted multirate controller (``controller.mat`` of
+        ``hddbench design``).
+    form : str
+        ``"num/den"`` or ``"A, B, C, D"``: what the file held.
+    """
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
+    sample_time: float | None
+    hold_segments: tuple[float, ...] | None
+    form: str
+
+    def matrices(self) -> Matrices:
+        """``(A, B, C, D)``."""
+        return self.A, self.B, self.C, self.D
+
+
+def load_mat_system(path: Any, variables: dict[str, str] | None = None,
+                    key: str = "file") -> MatSystem:
+    """Read a controller saved by MATLAB/Octave: ``num``/``den`` or ``A``, ``B``, ``C``, ``D``.
+
+    Octave: ``[num, den] = tfdata(Cd, 'v'); save('-v7', 'c.mat', 'num', 'den', 'Ts')`` or
+    ``[A, B, C, D] = ssdata(Cd); save('-v7', 'c.mat', 'A', 'B', 'C', 'D', 'Ts')``
+    (MATLAB: ``save c.mat ... -v7``).  ``Ts`` and ``hold_segments`` are optional.
+
+    Parameters
+    ----------
+    path : path
+        The ``.mat`` file (MAT v5/v7; v7.3 HDF5 files are refused with advice).
+    variables : dict, optional
+        Names in the file for ``num``, ``den``, ``A``, ``B``, ``C``, ``D``, ``Ts``,
+        ``hold_segments``, e.g. ``{"num": "Nc", "den": "Dc"}``.
+    key : str
+        Where the file is named in the config, for error messages.
+
+    Raises
+    ------
+    ConfigError
+        Unreadable file, missing variables (listing those it holds), MIMO or improper.
+    """
+    from scipy.io import loadmat
+
+    where = str(path)
+    names = {v: v for v in MAT_VARIABLES}
+    unknown = sorted(set(variables or {}) - set(MAT_VARIABLES))
+    if unknown:
+        raise ConfigError(
+            f"unknown variable role(s) {unknown} (allowed: {', '.join(MAT_VARIABLES)})",
+            where,
+            "variables",
+        )
+    names.update(variables or {})
+    try:
+        data = loadmat(where, squeeze_me=False)
+    except FileNotFoundError:
+        raise ConfigError("file not found", where, key) from None
+    except NotImplementedError:
+        raise ConfigError(
+            "MATLAB v7.3 (HDF5) .mat files are not supported: save with -v7 (MATLAB "
+            "'save f.mat ... -v7', Octave save('-v7', ...))",
+            where,
+            key,
+        ) from None
+    except (OSError, ValueError, TypeError) as exc:
+        raise ConfigError(f"cannot read as a MATLAB .mat file ({exc})", where, key) from None
+    held = sorted(k for k in data if not k.startswith("__"))
+
+    def get(role: str) -> NDArray[np.float64] | None:
+        name = names[role]
+        if name not in data:
+            return None
+        try:
+            return np.asarray(data[name], dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"variable '{name}' ({role}) is not numeric", where, key) from None
+
+    num, den = get("num"), get("den")
+    abcd = [get(r) for r in "ABCD"]
+    what = f"{where}"
+    if num is not None and den is not None:
+        A, B, C, D = _tf_matrices(num, den, what)
+        form = "num/den"
+    elif abcd[3] is not None:
+        D = np.atleast_2d(abcd[3])
+        A_, B_, C_ = abcd[:3]
+        if A_ is None or A_.size == 0:
+            A = np.zeros((0, 0))
+            B = np.zeros((0, D.shape[1]))
+            C = np.zeros((D.shape[0], 0))
+        elif B_ is None or C_ is None:
+            raise ConfigError(
+                f"has '{names['A']}' but not '{names['B']}' and '{names['C']}' (file holds: "
+                f"{', '.join(held) or 'nothing'})",
+                where,
+                key,
+            )
+        else:
+            A, B, C = np.atleast_2d(A_), np.atleast_2d(B_), np.atleast_2d(C_)
+        form = "A, B, C, D"
+    else:
+        raise ConfigError(
+            f"no variables '{names['num']}' and '{names['den']}' nor '{names['A']}', "
+            f"'{names['B']}', '{names['C']}', '{names['D']}' (file holds: "
+            f"{', '.join(held) or 'nothing'}); name them with 'variables:', e.g. "
+            "{num: Nc, den: Dc}",
+            where,
+            key,
+        )
+    hs = get("hold_segments")
+    segs = tuple(float(s) for s in hs.ravel()) if hs is not None else None
+    rows = len(segs) if segs else 1
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise ConfigError(f"'{names['A']}' must be square, got shape {A.shape}", where, key)
+    if B.shape[1] != 1 or D.shape[1] != 1:
+        raise ConfigError(
+            f"the system has {max(B.shape[1], D.shape[1])} inputs; hddbench controllers are SISO "
+            "(input e = -PES, output the actuator current)",
+            where,
+            key,
+        )
+    if C.shape[0] != rows or D.shape[0] != rows:
+        extra = f" (one per hold segment of {names['hold_segments']})" if segs else ""
+        raise ConfigError(
+            f"the system has {max(C.shape[0], D.shape[0])} outputs but {rows} expected{extra}; "
+            "hddbench controllers are SISO (input e = -PES, output the actuator current)",
+            where,
+            key,
+        )
+    if B.shape[0] != n or C.shape[1] != n:
+        raise ConfigError(
+            f"inconsistent sizes: A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape}", where, key
+        )
+    ts = get("Ts")
+    sample_time = float(ts.ravel()[0]) if ts is not None and ts.size else None
+    return MatSystem(A, B, C, D, sample_time, segs, form)
+
+
+def check_mat_sample_time(system: MatSystem, sample_time: float, where: str, key: str) -> None:
+    """Raise when the file's ``Ts`` differs from the rate the system must run at."""
+    if system.sample_time is None:
+        return
+    if not np.isclose(system.sample_time, sample_time, rtol=DT_RTOL, atol=0.0):
+        raise ConfigError(
+            f"the file's Ts = {system.sample_time:.10g} s but this stage runs at "
+            f"{sample_time:.10g} s (the plant's Ts, divided by rate_multiple for stage2)",
+            where,
+            key,
+        )
