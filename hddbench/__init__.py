@@ -39,7 +39,7 @@ _LAZY = {
     "ResultsError": "hddbench.errors",
 }
 #: ``hddbench.run`` is the module hddbench/run.py, callable as :func:`hddbench.api.run`
-_SUBMODULES = ("run", "controllers")
+_SUBMODULES = ("run", "controllers", "figures")
 
 __all__ = [
     "__version__",
@@ -57,10 +57,11 @@ __all__ = [
     "SimulationError",
     "ResultsError",
     "controllers",
+    "figures",
 ]
 
 if TYPE_CHECKING:  # pragma: no cover
-    from . import controllers
+    from . import controllers, figures
     from .api import Run, design, evaluate, load_plant_set, save_design
     from .controllers.base import Controller, HoldSchedule
     from .errors import ConfigError, DesignError, HddbenchError, ResultsError, SimulationError

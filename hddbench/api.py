@@ -256,6 +256,22 @@ class Run:
         frame = pd.DataFrame(self.cases)
         return frame.set_index("label")
 
+    def figures(self) -> dict[str, Any]:
+        """Every report figure that applies, as matplotlib ``Figure`` objects, by name.
+
+        ``pes_time``, ``pes_psd``, ``histograms``, ``bode_open_loop``, ``sensitivity``,
+        ``cases`` and, where they apply, ``hold_function`` and ``generalized_hold``; one
+        function each in :mod:`hddbench.figures`.
+
+        Raises
+        ------
+        ConfigError
+            The run was evaluated with ``analyse=False``.
+        """
+        from .figures import all_figures
+
+        return all_figures(self)
+
     # ----------------------------------------------------------------------------- files
     def save(self, folder: str | Path, *, force: bool = False, report: bool | None = None) -> Path:
         """Write the run folder, exactly as ``hddbench simulate`` does (complete or absent).

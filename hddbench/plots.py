@@ -1,8 +1,9 @@
 """Figures of a run and of a comparison (matplotlib, Agg backend).  Draw only: no computation.
 
 Every function takes arrays already computed (stored by :mod:`hddbench.analysis` or read from
-``pes.npz`` / ``metrics.json``), writes one PNG and returns its path.  Axes carry units;
-frequency axes are logarithmic in Hz.
+``pes.npz`` / ``metrics.json``), writes one PNG and returns its path; with ``path=None`` it
+returns the matplotlib ``Figure`` instead (closed to pyplot, for notebooks: ``hddbench.figures``).
+Axes carry units; frequency axes are logarithmic in Hz.
 """
 
 from __future__ import annotations
@@ -52,7 +53,11 @@ def _pow_db(x: NDArray) -> NDArray:
         return 10.0 * np.log10(np.asarray(x, float))
 
 
-def _save(fig: Any, path: Path) -> Path:
+def _save(fig: Any, path: Path | None) -> Any:
+    """Write ``fig`` to ``path`` and return the path; with ``path=None`` return the figure."""
+    if path is None:
+        plt.close(fig)
+        return fig
     fig.savefig(path, dpi=_DPI)
     plt.close(fig)
     return Path(path)
@@ -79,7 +84,7 @@ def _stairs(values: NDArray, boundaries: NDArray, sample_time: float, t0: float 
 # One run
 # =============================================================================================
 def plot_pes_time(
-    path: Path,
+    path: Path | None,
     pes_pct: NDArray,
     rpe_pct: NDArray,
     control_a: NDArray | None,
@@ -89,7 +94,7 @@ def plot_pes_time(
     sectors: int,
     label: str,
     revolutions: int = 3,
-) -> Path:
+) -> Any:
     """PES [%TP] with the RPE overlaid and the control input [A] over a few revolutions.
 
     Parameters
@@ -129,14 +134,14 @@ def plot_pes_time(
 
 
 def plot_psd(
-    path: Path,
+    path: Path | None,
     f: NDArray,
     psd_pes: NDArray,
     psd_nrpe: NDArray,
     sources: dict[str, NDArray],
     label: str,
     nyquist_hz: float | None = None,
-) -> Path:
+) -> Any:
     """Welch PSD [dB re (%TP)^2/Hz] of the PES, the NRPE and each source's contribution."""
     fig, ax = plt.subplots(figsize=(9, 5))
     sel = f >= 10.0
@@ -166,8 +171,8 @@ def plot_psd(
     return _save(fig, path)
 
 
-def plot_histograms(path: Path, pes_pct: NDArray, nrpe_pct: NDArray, label: str,
-                    nrpe_3sigma: float | None = None, pes_3sigma: float | None = None) -> Path:
+def plot_histograms(path: Path | None, pes_pct: NDArray, nrpe_pct: NDArray, label: str,
+                    nrpe_3sigma: float | None = None, pes_3sigma: float | None = None) -> Any:
     """Histograms of the NRPE and the PES [%TP] with their mean +- 3 sigma lines.
 
     ``nrpe_3sigma`` / ``pes_3sigma`` are the metrics.json figures (the benchmark's definitions);
@@ -203,8 +208,8 @@ def _case_lines(ax: Any, f: NDArray, curves: NDArray, nominal: int, labels: Sequ
             label=f"{name}{labels[nominal]}")
 
 
-def plot_bode(path: Path, f: NDArray, open_loop: NDArray, labels: Sequence[str], nominal: int,
-              margins: dict[str, Any], nyquist_hz: float | None = None) -> Path:
+def plot_bode(path: Path | None, f: NDArray, open_loop: NDArray, labels: Sequence[str],
+              nominal: int, margins: dict[str, Any], nyquist_hz: float | None = None) -> Any:
     """Open loop ``L(e^{j w Ts})`` broken at the sampler: gain [dB] and phase [deg], all cases.
 
     ``margins`` is the nominal case's analysis.json entry; its crossover and phase crossover are
@@ -247,14 +252,14 @@ def plot_bode(path: Path, f: NDArray, open_loop: NDArray, labels: Sequence[str],
 
 
 def plot_sensitivity(
-    path: Path,
+    path: Path | None,
     f: NDArray,
     open_loop: NDArray,
     labels: Sequence[str],
     nominal: int,
     position: NDArray | None = None,
     nyquist_hz: float | None = None,
-) -> Path:
+) -> Any:
     """|S| and |T| [dB] at the sampling instants for all cases; the intersample gain if given.
 
     ``position`` (g, nf) is the nominal case's ``P_i`` (output disturbance -> head position
@@ -297,7 +302,7 @@ def _range_with(data: NDArray, default: tuple[float, float]) -> tuple[float, flo
     return (lo - pad if lo < default[0] else lo, hi + pad if hi > default[1] else hi)
 
 
-def plot_cases(path: Path, cases: Sequence[dict[str, Any]], title: str) -> Path:
+def plot_cases(path: Path | None, cases: Sequence[dict[str, Any]], title: str) -> Any:
     """The toolbox's summary plot: NRPE 3 sigma and RPEpp [%TP] per model and loop gain.
 
     y-ranges are the toolbox's [7, 10] and [10, 14] %TP, widened to show every value.
@@ -336,9 +341,9 @@ def plot_cases(path: Path, cases: Sequence[dict[str, Any]], title: str) -> Path:
     return _save(fig, path)
 
 
-def plot_hold_function(path: Path, impulse: NDArray, hold_boundaries: NDArray,
+def plot_hold_function(path: Path | None, impulse: NDArray, hold_boundaries: NDArray,
                        sample_time: float, control_a: NDArray | None = None,
-                       start: int = 0, periods: int = 6) -> Path:
+                       start: int = 0, periods: int = 6) -> Any:
     """The hold function: controller output per hold segment after a unit error impulse.
 
     Top: ``u_i[k]`` [A/track] for ``e = delta[k]`` as a staircase over the segments, with the
@@ -465,8 +470,8 @@ def segment_averages(H: NDArray, segments: NDArray) -> NDArray:
     return out
 
 
-def plot_generalized_hold(path: Path, H: NDArray, segments: NDArray, sample_time: float,
-                          implementation: str, states: int = 4) -> Path:
+def plot_generalized_hold(path: Path | None, H: NDArray, segments: NDArray, sample_time: float,
+                          implementation: str, states: int = 4) -> Any:
     """H(t) of a sampled-data H-inf controller (Ohno & Hara, Fig. 6) and its implementation.
 
     ``u(t) = H(t) xhat[k]`` on ``[k Ts, (k+1) Ts)`` (SDHINF.md section 4): one curve per entry of

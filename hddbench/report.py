@@ -38,6 +38,8 @@ __all__ = [
     "write_report",
     "rebuild_report",
     "compare_runs",
+    "figures",
+    "FIGURE_NAMES",
 ]
 
 #: Files the report writes into a run folder (hold_function.png only for multirate holds).
@@ -112,8 +114,28 @@ def _rpe(pes: np.ndarray, start: int, sectors: int) -> tuple[np.ndarray, np.ndar
     return rpe, (revs - rpe).ravel()
 
 
-def _figures(data: RunData, out: Path) -> list[tuple[str, str]]:
-    """Write every figure; return (file name, caption) in report order."""
+#: The report's figures, in report order (file ``<name>.png``); see :func:`figures`.
+FIGURE_NAMES = (
+    "pes_time", "pes_psd", "histograms", "bode_open_loop", "sensitivity", "cases",
+    "hold_function", "generalized_hold",
+)
+
+
+def figures(data: RunData, out: Path | None = None,
+            only: str | None = None) -> list[tuple[str, str, Any]]:
+    """Draw the report's figures: ``(file name, caption, Path or Figure)`` in report order.
+
+    Parameters
+    ----------
+    data : RunData
+    out : Path, optional
+        Folder to write ``<name>.png`` into; without it each entry holds the matplotlib
+        ``Figure`` (closed to pyplot).
+    only : str, optional
+        One of :data:`FIGURE_NAMES`: draw that figure alone (nothing when it does not apply:
+        the PES figures need a stable nominal case, ``hold_function`` a multirate hold,
+        ``generalized_hold`` a sampled-data H-inf design).
+    """
     from . import plots
 
     an = data.analysis
@@ -125,43 +147,48 @@ def _figures(data: RunData, out: Path) -> list[tuple[str, str]]:
     mcase = data.metrics["cases"][nom]
     hold_b = np.concatenate([[0.0], np.cumsum(an.hold_segments)])
     hold_b[-1] = 1.0
-    figs: list[tuple[str, str]] = []
-    series = data.nominal_series() if case.stable else None
+    figs: list[tuple[str, str, Any]] = []
+
+    def want(name: str) -> bool:
+        return only is None or only == name
+
+    def draw(name: str, caption: str, plot: Any, *args: Any) -> None:
+        if want(name):
+            file = f"{name}.png"
+            figs.append((file, caption, plot(None if out is None else out / file, *args)))
+
+    uses_series = ("pes_time", "pes_psd", "histograms", "hold_function")
+    series = (data.nominal_series() if case.stable and any(want(n) for n in uses_series)
+              else None)
     if series is not None:
         rpe, nrpe = _rpe(series["pes"], an.start, an.sectors)
-        plots.plot_pes_time(out / "pes_time.png", series["pes"], rpe, series["control"], hold_b,
-                            Ts, an.start, an.sectors, label)
-        figs.append(("pes_time.png", f"PES with the RPE and the control input, {label}"))
+        draw("pes_time", f"PES with the RPE and the control input, {label}", plots.plot_pes_time,
+             series["pes"], rpe, series["control"], hold_b, Ts, an.start, an.sectors, label)
         sources = {s: an.psd_sources[i] for i, s in enumerate(an.sources)}
-        plots.plot_psd(out / "pes_psd.png", an.psd_frequency_hz, an.psd_pes[nom],
-                       an.psd_nrpe[nom], sources, label, nyq)
-        figs.append(("pes_psd.png", f"PES spectrum and each disturbance's contribution, {label}"))
-        plots.plot_histograms(out / "histograms.png", series["pes"][an.start:], nrpe, label,
-                              mcase.get("nrpe_3sigma"), mcase.get("pes_3sigma"))
-        figs.append(("histograms.png", f"NRPE and PES distributions with ±3σ, {label}"))
+        draw("pes_psd", f"PES spectrum and each disturbance's contribution, {label}",
+             plots.plot_psd, an.psd_frequency_hz, an.psd_pes[nom], an.psd_nrpe[nom], sources,
+             label, nyq)
+        draw("histograms", f"NRPE and PES distributions with ±3σ, {label}",
+             plots.plot_histograms, series["pes"][an.start:], nrpe, label,
+             mcase.get("nrpe_3sigma"), mcase.get("pes_3sigma"))
     L = np.stack([c.open_loop for c in an.cases])
     labels = an.labels
-    plots.plot_bode(out / "bode_open_loop.png", case.frequency_hz, L, labels, nom,
-                    case.margins.as_dict(), nyq)
-    figs.append(("bode_open_loop.png", "open loop broken at the sampler, all cases"))
-    plots.plot_sensitivity(out / "sensitivity.png", case.frequency_hz, L, labels, nom,
-                           case.position, nyq)
-    figs.append(("sensitivity.png", "S and T at the sampling instants (and the intersample "
-                 "gain of the nominal case)"))
-    plots.plot_cases(out / "cases.png", data.metrics["cases"], data.name)
-    figs.append(("cases.png", "NRPE 3σ and RPEpp per model and loop gain"))
+    draw("bode_open_loop", "open loop broken at the sampler, all cases", plots.plot_bode,
+         case.frequency_hz, L, labels, nom, case.margins.as_dict(), nyq)
+    draw("sensitivity", "S and T at the sampling instants (and the intersample gain of the "
+         "nominal case)", plots.plot_sensitivity, case.frequency_hz, L, labels, nom,
+         case.position, nyq)
+    draw("cases", "NRPE 3σ and RPEpp per model and loop gain", plots.plot_cases,
+         data.metrics["cases"], data.name)
     if an.hold_segments.size > 1:
         ctrl = series["control"] if series is not None else None
-        plots.plot_hold_function(out / "hold_function.png", an.hold_impulse, hold_b, Ts, ctrl,
-                                 an.start)
-        figs.append(("hold_function.png", "hold function: controller output per hold segment"))
+        draw("hold_function", "hold function: controller output per hold segment",
+             plots.plot_hold_function, an.hold_impulse, hold_b, Ts, ctrl, an.start)
     if "hold_function" in data.design:  # a sampled-data H-inf design: H(t), the paper's Fig. 6
-        plots.plot_generalized_hold(
-            out / "generalized_hold.png", np.asarray(data.design["hold_function"]),
-            np.asarray(data.design["hold_schedule"]), Ts,
-            str(data.design.get("implementation", "implementation")),
-        )
-        figs.append(("generalized_hold.png", "generalized hold H(t) and its implementation"))
+        draw("generalized_hold", "generalized hold H(t) and its implementation",
+             plots.plot_generalized_hold, np.asarray(data.design["hold_function"]),
+             np.asarray(data.design["hold_schedule"]), Ts,
+             str(data.design.get("implementation", "implementation")))
     return figs
 
 
@@ -362,7 +389,7 @@ def write_report(folder: Path, output: Any = None) -> Path:
     data = load_run_data(folder, run_info)
     for name in REPORT_FILES:  # a stale figure must not survive a rebuild
         (folder / name).unlink(missing_ok=True)
-    figs = _figures(data, folder)
+    figs = [(file, caption) for file, caption, _ in figures(data, folder)]
     (folder / "report.md").write_text(_markdown(data, figs))
     return folder / "report.md"
 

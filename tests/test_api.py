@@ -311,3 +311,40 @@ def test_import_is_lazy():
     for name in hddbench.__all__:
         assert getattr(hddbench, name) is not None
     assert callable(hddbench.run) and hddbench.run.run_experiment  # module and function
+
+
+# ------------------------------------------------------------------------------ figures
+def test_figures_are_the_report_figures(tmp_path):
+    """Each figure function draws the report's PNG without files: the same bytes, except the
+    intersample curve of `sensitivity`, which analysis.npz stores as complex64."""
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    from hddbench import figures
+
+    r = hddbench.run(DEMO, revolutions=REVS, cases=CASES)
+    r.save(tmp_path / "run")
+    figs = r.figures()
+    assert sorted(figs) == sorted(["pes_time", "pes_psd", "histograms", "bode_open_loop",
+                                   "sensitivity", "cases", "hold_function"])
+    assert plt.get_fignums() == []  # closed to pyplot: nothing piles up in a notebook
+    for name in figs:
+        fig = getattr(figures, name)(r)
+        assert isinstance(fig, Figure)
+        fig.savefig(tmp_path / f"{name}.png", dpi=110)
+        ours, report = tmp_path / f"{name}.png", tmp_path / "run" / f"{name}.png"
+        if name == "sensitivity":
+            a, b = plt.imread(ours), plt.imread(report)
+            assert a.shape == b.shape and np.mean(np.any(a != b, axis=-1)) < 1e-3
+        else:
+            assert ours.read_bytes() == report.read_bytes(), name
+    with pytest.raises(hddbench.ConfigError, match="no 'generalized_hold' figure"):
+        figures.generalized_hold(r)
+    fast = hddbench.run(DEMO, revolutions=REVS, cases=CASES, analyse=False)
+    with pytest.raises(hddbench.ConfigError, match="analyse=True"):
+        fast.figures()
+    with pytest.raises(hddbench.ConfigError, match="report needs the loop analysis"):
+        fast.save(tmp_path / "fast", report=True)
+    fast.save(tmp_path / "fast")  # without the analysis: no report, the rest of the folder
+    assert (tmp_path / "fast" / "metrics.json").exists()
+    assert not (tmp_path / "fast" / "report.md").exists()
