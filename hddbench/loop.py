@@ -46,8 +46,9 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from .cache import cached_discretise_period
 from .controllers.base import Controller
-from .lifting import discretise_period, merge_boundaries
+from .lifting import merge_boundaries
 from .plants import Plant
 from .timing import Timing
 
@@ -194,7 +195,8 @@ def open_loop(
     q = len(plant.monitors)
     C_all = plant.C if plant.monitor_C is None else np.vstack([plant.C, plant.monitor_C])
     delay: float | tuple[float, ...] = plant.delays[0] if n_in == 1 else plant.delays
-    disc = discretise_period(plant.A, plant.B, C_all, delay, Ts, seg.boundaries, grid)
+    # pure in its inputs: memoised for repeated evaluations (hddbench.cache)
+    disc = cached_discretise_period(plant.A, plant.B, C_all, delay, Ts, seg.boundaries, grid)
     if q:  # rows of grid point i are [y, mon_1..mon_q]: split into y rows and monitor-major rows
         p_rows = np.arange(grid_points) * (1 + q)
         m_rows = np.concatenate([p_rows + 1 + j for j in range(q)])

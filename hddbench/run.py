@@ -17,9 +17,10 @@ from typing import Any
 import numpy as np
 import yaml
 
+from .cache import cached_generate
 from .config import DEFAULT_DESIGN_PLANT, ControllerSpec, RunConfig
 from .controllers.base import Controller
-from .disturbances import DisturbanceSequences, generate, load_replay
+from .disturbances import DisturbanceSequences, load_replay
 from .errors import ConfigError
 from .loop import ClosedLoop, close_loop
 from .metrics import METRICS, evaluation_start, pes_metrics, position_3sigma, summarise
@@ -105,7 +106,7 @@ def disturbance_sequences(cfg: RunConfig, n_samples: int) -> DisturbanceSequence
         return load_replay(cfg.replay_path, n_samples, cfg.plants.timing.torque_per_sample)
     assert cfg.disturbances is not None
     seeds = range(sim.seed, sim.seed + sim.seeds)
-    return generate(cfg.disturbances.to_spec(), cfg.plants.timing, n_samples, seeds)
+    return cached_generate(cfg.disturbances.to_spec(), cfg.plants.timing, n_samples, seeds)
 
 
 @dataclass

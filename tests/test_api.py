@@ -348,3 +348,35 @@ def test_figures_are_the_report_figures(tmp_path):
     fast.save(tmp_path / "fast")  # without the analysis: no report, the rest of the folder
     assert (tmp_path / "fast" / "metrics.json").exists()
     assert not (tmp_path / "fast" / "report.md").exists()
+
+
+# ------------------------------------------------------------------------------ caching
+def test_caches_never_change_a_figure():
+    """Cold caches, warm caches and a cleared cache give == metrics; cached arrays are frozen."""
+    from hddbench import cache
+    from hddbench.disturbances import DisturbanceSpec, generate
+    from hddbench.lifting import discretise_period
+
+    ctrl = series((PID_TF["num"], PID_TF["den"]), benchmark_notches())
+    cache.clear_caches()
+    cold = _evaluate(ctrl)
+    sizes = cache.cache_sizes()
+    assert sizes["disturbances"] == 1 and sizes["discretisations"] == len(CASES)
+    assert _evaluate(ctrl) == cold
+    cache.clear_caches()
+    assert _evaluate(ctrl) == cold
+    ps = hddbench.load_plant_set("nss-v1")
+    seq = cache.cached_generate(DisturbanceSpec(), ps.timing, 500, [0])
+    fresh = generate(DisturbanceSpec(), ps.timing, 500, [0])
+    assert np.array_equal(seq.torque, fresh.torque) and np.array_equal(seq.rro, fresh.rro)
+    with pytest.raises(ValueError, match="read-only"):
+        seq.sensor[0, 0] = 1.0
+    p = ps[0]
+    bounds = np.array([0.0, 0.5, 1.0])
+    d = cache.cached_discretise_period(p.A, p.B, p.C, p.delay, TS, bounds, np.arange(8) / 8)
+    ref = discretise_period(p.A, p.B, p.C, p.delay, TS, bounds, np.arange(8) / 8)
+    assert np.array_equal(d.Phi, ref.Phi) and d.lags == ref.lags
+    assert all(np.array_equal(d.input_maps[k], ref.input_maps[k]) for k in ref.lags)
+    # another delay is another key
+    other = cache.cached_discretise_period(p.A, p.B, p.C, p.delay * 1.5, TS, bounds, [0.0])
+    assert not np.array_equal(other.input_maps[0], d.input_maps[0])
