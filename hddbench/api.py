@@ -93,7 +93,20 @@ def controller_record(ctrl: Controller) -> dict[str, Any]:
     dict
         ``{"kind": "discrete", "name": ..., "stage1": {"A", "B", "C", "D", "hold_segments"}}``;
         floats round-trip exactly through YAML and JSON.
+
+    Raises
+    ------
+    ConfigError
+        For a controller of several actuators (not expressible as ``kind: discrete``).
     """
+    if len(ctrl.actuators) > 1:
+        raise ConfigError(
+            f"controller '{ctrl.name}' drives {len(ctrl.actuators)} actuators "
+            f"{list(ctrl.actuators)}; a kind: discrete config holds one: evaluate its config "
+            "(mapping or YAML) instead",
+            _API_SOURCE,
+            "controller",
+        )
     stage1: dict[str, Any] = {"D": ctrl.D.tolist()}
     if ctrl.order:
         stage1 = {
