@@ -99,7 +99,7 @@ def cached_discretise_period(
     A: Any,
     B: Any,
     C: Any,
-    delay: float,
+    delay: float | Sequence[float],
     period: float,
     input_boundaries: Any,
     grid: Any = (0.0,),
