@@ -477,6 +477,15 @@ def sweep(
     seeds: int | None = typer.Option(None, "--seeds", min=1, help="number of seeds (override)"),
 ) -> None:
     """Robustness sweep: the experiment's controller on every perturbed plant of --perturb."""
+    from .seek.config import is_seek_experiment
+
+    if is_seek_experiment(experiment):  # task: seek (hddbench.seek.sweep)
+        from .seek.command import sweep_seek_command
+
+        sweep_seek_command(experiment, perturb, out=out, executor=executor, resume=resume,
+                           chunk_size=chunk_size, force=force, plots=plots,
+                           revolutions=revolutions, seeds=seeds, console=console)
+        return
     from .sweep.command import run_sweep_command
 
     run_sweep_command(

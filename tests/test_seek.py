@@ -33,40 +33,62 @@ def _table() -> dict[str, np.ndarray]:
     return {n: np.asarray(data[n], float) for n in data.dtype.names}
 
 
-def _reference_seek(plant, u_table: np.ndarray, n: int, points: int = 10) -> np.ndarray:
-    """Head position at m Ts/points, m < n: per-step loop, scipy ZOH, input delayed by Td."""
+def _reference_loop(plant, uff: np.ndarray, ref: np.ndarray, periods: int, ctrl=None,
+                    points: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Head position at m Ts/points and control per hold segment: a per-period loop.
+
+    Each period: sample y(k Ts), e = ref - y, controller outputs per hold segment (rows of C, D
+    of ``ctrl``; none: open loop), plant input loop_gain (u_seg + uff[k]) delayed by Td;
+    the plant is integrated with scipy's exact ZOH (``cont2discrete``) piece by piece between
+    the fine grid instants and the delayed input's switching instants.
+    """
     Ts = NSS_TIMING.sample_time
     dt = Ts / points
-    A, B, C = plant.A, plant.B * plant.loop_gain, plant.C
+    A, B, C = plant.A, plant.B, plant.C
     D = np.zeros((1, 1))
-    disc = {}
+    cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
-    def step(tau: float):
-        key = round(tau / dt, 12)
-        if key not in disc:
+    def advance(x: np.ndarray, tau: float, v: float) -> np.ndarray:
+        if tau <= 0:
+            return x
+        key = round(tau, 18)
+        if key not in cache:
             Ad, Bd, *_ = cont2discrete((A, B, C, D), tau, method="zoh")
-            disc[key] = (Ad, Bd[:, 0])
-        return disc[key]
+            cache[key] = (Ad, Bd[:, 0])
+        Ad, Bd = cache[key]
+        return Ad @ x + Bd * v
 
-    def u_at(k: int) -> float:  # table at Ts, zero before, final value held after
-        return 0.0 if k < 0 else float(u_table[min(k, u_table.size - 1)])
-
-    q, frac = divmod(plant.delay / dt, 1.0)
-    q = int(q)
+    bounds = np.array([0.0, 1.0]) if ctrl is None else ctrl.hold.boundaries
+    r = bounds.size - 1
     x = np.zeros(A.shape[0])
-    y = np.empty(n)
-    for m in range(n):
-        y[m] = float(C[0] @ x)
-        if frac > 0 and (m - q) % points == 0:  # u[k-1] -> u[k] at (k points + q + frac) dt
-            k = (m - q) // points
-            Ad, Bd = step(frac * dt)
-            x = Ad @ x + Bd * u_at(k - 1)
-            Ad, Bd = step((1.0 - frac) * dt)
-            x = Ad @ x + Bd * u_at(k)
+    xc = np.zeros(0 if ctrl is None else ctrl.order)
+    prev_last = 0.0
+    y = np.empty(periods * points)
+    u_out = np.empty((periods, r))
+    grid = np.arange(points) * dt
+    for k in range(periods):
+        e = ref[k] - float(C[0] @ x)
+        if ctrl is None:
+            useg = np.zeros(r)
         else:
-            Ad, Bd = step(dt)
-            x = Ad @ x + Bd * u_at(int(np.floor((m + 0.5 - q - frac) / points)))
-    return y
+            useg = ctrl.C @ xc + ctrl.D[:, 0] * e
+            xc = ctrl.A @ xc + ctrl.B[:, 0] * e
+        u_out[k] = useg + uff[k]
+        vals = plant.loop_gain * (useg + uff[k])
+        switch = [(bounds[j] * Ts + plant.delay, vals[j]) for j in range(r)]
+        cuts = sorted({*grid, *(t for t, _ in switch if t < Ts), Ts})
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            mid = 0.5 * (a + b)
+            v = prev_last
+            for t, val in switch:
+                if t <= mid:
+                    v = val
+            m = int(round(a / dt))
+            if abs(a - m * dt) < 1e-15:
+                y[k * points + m] = float(C[0] @ x)
+            x = advance(x, b - a, v)
+        prev_last = vals[-1]
+    return y, u_out
 
 
 def _evseek(y: np.ndarray, target: float, dt: float) -> tuple[float, float]:
@@ -120,7 +142,8 @@ def test_openloop_matches_independent_reference(openloop_run):
     assert len(out.config.plants) == 18
     for c, plant in enumerate(out.config.plants):
         for i, col in enumerate(cols):
-            y_ref = _reference_seek(plant, tab[col], n)
+            u = np.concatenate([tab[col], np.zeros(600 - tab[col].size)])
+            y_ref = _reference_loop(plant, u, np.zeros(600), 529)[0][:n]
             np.testing.assert_allclose(res.position[c, i], y_ref, rtol=0, atol=1e-9)
             st, ymax = _evseek(y_ref, 10.0, dt)
             row = out.metrics["cases"][c * 3 + i]
@@ -382,3 +405,79 @@ def test_copy_of_table_scaled_to_one_track(tmp_path):
     ffs, _ = seek_inputs(load_seek_experiment(path))
     np.testing.assert_allclose(ffs[0].control * 10.0, ffs[1].control, rtol=1e-15)
     assert ffs[0].reference[-1] == pytest.approx(1.0)
+
+
+# ------------------------------------------------------------------------------- 2-DOF
+@pytest.fixture(scope="module")
+def twodof_run():
+    from hddbench.seek.config import load_seek_experiment
+    from hddbench.seek.run import run_seek
+
+    cfg = load_seek_experiment(CONFIGS / "experiments" / "seek-fsc-2dof.yaml")
+    with threadpool_limits(1):
+        return run_seek(cfg)
+
+
+def test_twodof_matches_independent_reference(twodof_run):
+    """Feedforward + reference into the demo PID/notch loop, against a per-period loop."""
+    out = twodof_run
+    res = out.result
+    n = res.position.shape[2]
+    P = res.reference.shape[1]
+    for c in (1, 2, 40):  # m01 k+5 %, m01 k-5 %, m14 k+5 %
+        plant = out.config.plants[c]
+        for i in range(res.position.shape[1]):
+            y_ref, u_ref = _reference_loop(plant, res.feedforward[i], res.reference[i], P,
+                                           out.controller)
+            np.testing.assert_allclose(res.position[c, i], y_ref[:n], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(res.control_steps[c, i], u_ref.ravel(), rtol=0,
+                                       atol=1e-12)
+
+
+def test_twodof_every_case_settles(twodof_run):
+    m = twodof_run.metrics
+    assert len(m["cases"]) == 108 and all(r["settled"] and r["loop_stable"] for r in m["cases"])
+    w = {k.split(" ")[1]: v["worst"] for k, v in m["by_input"].items()}
+    # closing note: worst over the 54 cases
+    assert w["1"]["seek_time_ms"] == pytest.approx(0.4848, abs=1e-4)
+    assert w["10"]["seek_time_ms"] == pytest.approx(0.9811, abs=1e-4)
+    assert w["10"]["overshoot_track"] < 0.1 and w["1"]["overshoot_track"] < 0.1
+    # the limit is the +-5 % loop gain: at 0 % the same 10-track seek settles with its input
+    zero = [r["seek_time_ms"] for r in m["cases"] if r["loop_gain"] == 1.0
+            and r["distance_track"] == 10.0]
+    assert max(zero) < w["10"]["seek_time_ms"]
+    assert max(zero) < 24 * NSS_TIMING.sample_time * 1e3 + 0.02
+
+
+def test_fsc_reference_plant_is_the_full_models_response():
+    ff = _fsc(samples=24, cost="shaped", frequencies_hz=[3000.0, 5000.0],
+              reference_plant="nss-v2-seek")
+    plain = _fsc(samples=24, cost="shaped", frequencies_hz=[3000.0, 5000.0])
+    np.testing.assert_array_equal(ff.control[: plain.control.size], plain.control)
+    m01 = load_plant_set("nss-v2-seek")[0]
+    y, _ = _reference_loop(m01, ff.control, np.zeros(ff.control.size), ff.control.size, None, 1)
+    np.testing.assert_allclose(ff.reference, y, rtol=0, atol=1e-9)
+    assert abs(ff.reference[-1] - 10.0) < 1e-3
+    # the resonances' quasi-static deflection: the full model lags the rigid design model
+    assert np.max(np.abs(ff.reference[:25] - plain.reference[:25])) > 0.05
+
+
+def test_seek_sweep_reproduces_the_run(tmp_path, twodof_run):
+    """`sweep --perturb nss-v2-seek` rebuilds the 54 cases: the same figures as simulate."""
+    out = tmp_path / "sweep"
+    res = runner.invoke(app, ["sweep", str(CONFIGS / "experiments" / "seek-fsc-2dof.yaml"),
+                              "--perturb", "nss-v2-seek", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    rows = json.loads((out / "sweep.json").read_text())["rows"]
+    ref = twodof_run.metrics["cases"]
+    assert len(rows) == len(ref) == 108
+    for a, b in zip(rows, ref):
+        assert a["case"] == b["case"] and a["input"] == b["input"]
+        for m in ("seek_time_ms", "overshoot_track", "residual_peak", "control_peak_a"):
+            assert a[m] == b[m]
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["by_input"]["fs-fsc 10 track"]["settled"] == 54
+    res = runner.invoke(app, ["sweep", str(CONFIGS / "experiments" / "seek-fsc-2dof.yaml"),
+                              "--perturb", "loop_gain=0.9:1.1:3", "--executor", "dask",
+                              "--out", str(tmp_path / "x")])
+    assert res.exit_code == 2 and "in process" in res.output

@@ -10,7 +10,7 @@ from rich.table import Table
 from ..errors import ConfigError
 from .evaluate import SEEK_METRICS
 
-__all__ = ["simulate_seek_command", "print_seek_table"]
+__all__ = ["simulate_seek_command", "print_seek_table", "sweep_seek_command"]
 
 _HEADS = {"seek_time_ms": "seek [ms]", "overshoot_track": "overshoot [track]",
           "residual_peak": "residual peak", "control_peak_a": "|u| max [A]",
@@ -64,4 +64,40 @@ def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: in
         write_seek_run(output, out_dir, force=force, report=report)
     print_seek_table(output.metrics, f"{cfg.name} (seek, {len(cfg.plants)} cases, "
                      f"{output.elapsed_s:.2f} s)", console, err_console)
+    console.print(f"wrote {out_dir}")
+
+
+def sweep_seek_command(experiment: Path, perturb: str, *, out: Path | None, executor: str,
+                       resume: bool, chunk_size: int, force: bool, plots: bool,
+                       revolutions: int | None, seeds: int | None, console: Any) -> None:
+    """The body of ``hddbench sweep`` for a seek experiment (in process, no chunk store)."""
+    from .config import load_seek_experiment
+    from .sweep import run_seek_sweep
+
+    if revolutions is not None or seeds is not None:
+        raise ConfigError("a seek sweep runs the experiment's seek as configured (no "
+                          "--revolutions or --seeds)", "--revolutions" if revolutions else
+                          "--seeds")
+    if executor != "local" or resume:
+        raise ConfigError("a seek sweep runs in process (--executor local, no --resume): a "
+                          "seek case takes milliseconds", "--executor" if executor != "local"
+                          else "--resume")
+    cfg = load_seek_experiment(experiment)
+    out_dir = out or Path("results") / f"{cfg.name}-sweep"
+    summary = run_seek_sweep(cfg, perturb, out_dir, chunk_size=chunk_size, force=force,
+                             plots=plots)
+    t = Table(title=f"seek sweep: {summary['cases']} cases, {summary['elapsed_s']:.2f} s")
+    t.add_column("seek input")
+    t.add_column("settled", justify="right")
+    for m in SEEK_METRICS:
+        t.add_column(f"worst {_HEADS[m]}", justify="right")
+    t.add_column("worst case (seek time)")
+    for lab, e in summary["by_input"].items():
+        t.add_row(lab, f"{e['settled']}/{e['cases']}", *(_f(e[m]["worst"]) for m in SEEK_METRICS),
+                  str(e["seek_time_ms"]["worst_case"] or "-"))
+    console.print(t)
+    for lab, e in summary["by_input"].items():
+        if e["unstable"] or e["not_settled"]:
+            console.print(f"{lab}: {len(e['unstable'])} unstable, {len(e['not_settled'])} never "
+                          "settle", highlight=False)
     console.print(f"wrote {out_dir}")

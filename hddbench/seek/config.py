@@ -19,6 +19,7 @@ Every error names the file, the key and what is allowed (``extra="forbid"`` thro
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -123,12 +124,18 @@ class FscFeedforward(StrictModel):
     ``samples`` N input samples take the model from rest to rest at the target; the cost is
     ``energy`` (sum u^2), ``rate`` (sum (u_k - u_{k-1})^2, the input starting and ending at 0)
     or ``shaped`` (``base`` plus ``weight`` times the input's spectral energy within
-    ``band_pct`` of each of ``frequencies_hz``).
+    ``band_pct`` of each of ``frequencies_hz``).  The nominal trajectory (the reference of a
+    two-degree-of-freedom loop) is the design model's response, or with ``reference_plant`` the
+    exact response of that set's first case (e.g. ``nss-v2-seek``: model 1 at 0 %, with its
+    resonances' quasi-static deflection) over the input and ``reference_time_s`` after it.
     """
 
     kind: Literal["fsc"]
     name: str | None = None
     samples: int = Field(23, ge=1, le=10000, description="N, input samples of the seek")
+    samples_by_distance: dict[float, int] = Field(
+        default_factory=dict, description="N per seek distance [track] (else samples)"
+    )
     cost: Literal["energy", "rate", "shaped"] = "rate"
     base: Literal["energy", "rate"] = "rate"
     frequencies_hz: list[float] = Field(default_factory=list)
@@ -136,6 +143,11 @@ class FscFeedforward(StrictModel):
     weight: float = Field(100.0, ge=0.0)
     delay: bool = Field(True, description="design model with its input delay")
     plant: str = DEFAULT_SEEK_DESIGN_PLANT
+    reference_plant: str | None = Field(
+        None, description="plant set whose first case's response is the reference trajectory "
+        "(default: the design model's)"
+    )
+    reference_time_s: float = Field(0.005, gt=0.0, description="reference beyond the input [s]")
 
     @model_validator(mode="after")
     def _shaped(self) -> FscFeedforward:
@@ -143,7 +155,16 @@ class FscFeedforward(StrictModel):
             raise ValueError("cost: shaped needs frequencies_hz (e.g. [3000, 4100, 5000, 7000])")
         if any(f <= 0.0 or not math.isfinite(f) for f in self.frequencies_hz):
             raise ValueError("frequencies_hz must be finite and > 0 Hz")
+        if any(not 1 <= n <= 10000 for n in self.samples_by_distance.values()):
+            raise ValueError("samples_by_distance: every N must be in 1..10000")
         return self
+
+    def samples_for(self, distance_track: float) -> int:
+        """N for a seek of ``distance_track`` (``samples_by_distance``, else ``samples``)."""
+        for d, n in self.samples_by_distance.items():
+            if abs(d - distance_track) <= 1e-12 * max(1.0, abs(d)):
+                return n
+        return self.samples
 
 
 FeedforwardConfig = TableFeedforward | FscFeedforward
@@ -215,8 +236,8 @@ class SeekConfig:
         ffs = []
         for ff in self.feedforwards:
             entry = {"name": ff.name, **ff.config.model_dump(mode="json", exclude={"name"})}
-            if ff.path is not None:
-                entry["file"] = str(ff.path)
+            if ff.path is not None:  # as written (relative), and what the file holds
+                entry["file_sha256"] = hashlib.sha256(ff.path.read_bytes()).hexdigest()[:16]
             ffs.append(entry)
         fb = None
         if self.feedback is not None:

@@ -19,7 +19,8 @@ from numpy.typing import NDArray
 from ..errors import ConfigError
 from ..plants import PlantSet
 
-__all__ = ["FeedforwardInput", "read_table", "table_feedforward", "build_feedforward"]
+__all__ = ["FeedforwardInput", "read_table", "table_feedforward", "build_feedforward",
+           "feedforward_records"]
 
 
 @dataclass(frozen=True)
@@ -128,7 +129,7 @@ def table_feedforward(spec: Any, distance_track: float) -> FeedforwardInput:
         dist = float(ref[-1])
     if ref is None:
         ref = np.full(u.size, dist)  # no nominal trajectory: the reference is the target
-    info = {"kind": "table", "file": str(spec.path), "column": cfg.column,
+    info = {"kind": "table", "file": cfg.file, "column": cfg.column,
             "reference": cfg.reference, "table_distance_track": dist, "samples": int(u.size)}
     return FeedforwardInput(spec.name, dist, u, ref, info).scaled(distance_track)
 
@@ -142,3 +143,10 @@ def build_feedforward(spec: Any, plants: PlantSet, distance_track: float) -> Fee
     from .fsc import design_fsc
 
     return design_fsc(spec, plants.timing, distance_track)
+
+
+def feedforward_records(ffs: list[FeedforwardInput]) -> list[dict[str, Any]]:
+    """The feedforward entries of ``design.json``: designer record, table and reference."""
+    return [{"name": f.name, "distance_track": f.distance_track, **f.info,
+             "control_a": f.control.tolist(), "reference_track": f.reference.tolist()}
+            for f in ffs]

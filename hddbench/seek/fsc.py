@@ -147,6 +147,23 @@ def nominal_response(Phi: NDArray, G0: NDArray, G1: NDArray, C: NDArray, u: NDAr
     return y
 
 
+def _plant_reference(cfg: Any, timing: Timing, table: NDArray, source: str, key: str
+                     ) -> tuple[NDArray, NDArray]:
+    """Input padded with zeros and the exact response at ``k Ts`` of ``reference_plant``."""
+    try:
+        ps = load_plant_set(cfg.reference_plant)
+    except ConfigError as exc:
+        raise ConfigError(exc.detail, source, f"{key}.reference_plant") from None
+    if ps.timing != timing:
+        raise ConfigError(f"reference plant '{cfg.reference_plant}' is sampled at another Ts",
+                          source, f"{key}.reference_plant")
+    p = ps[0]
+    Ts = timing.sample_time
+    Phi, G0, G1 = design_model_maps(p, Ts, True)
+    padded = np.concatenate([table, np.zeros(int(round(cfg.reference_time_s / Ts)))])
+    return padded, nominal_response(Phi, G0, G1, p.C[0], padded)
+
+
 def design_fsc(spec: Any, timing: Timing, distance_track: float) -> FeedforwardInput:
     """The FSC input table and nominal trajectory for one seek distance (module docstring).
 
@@ -168,7 +185,7 @@ def design_fsc(spec: Any, timing: Timing, distance_track: float) -> FeedforwardI
     Ts = timing.sample_time
     Phi, G0, G1 = design_model_maps(plant, Ts, cfg.delay)
     has_delay = bool(np.any(G1))
-    N = cfg.samples
+    N = cfg.samples_for(distance_track)
     steps = N + 1 if has_delay else N
     target = rest_state(plant, distance_track)
     E_all = _impulse_matrix(Phi, G0, G1, N, steps)
@@ -182,7 +199,7 @@ def design_fsc(spec: Any, timing: Timing, distance_track: float) -> FeedforwardI
             f"N = {N} samples cannot take the design model '{cfg.plant}' ({n} states) from rest "
             f"to rest at the target with cost '{cfg.cost}' ({free} free samples, rank {rank}); "
             f"use samples >= {N + n - min(rank, free)}",
-            source, f"{key}.samples",
+            source, f"{key}.samples" if N == cfg.samples else f"{key}.samples_by_distance",
         )
     v = solve_fsc(L, E, target)
     u = S @ v
@@ -194,11 +211,14 @@ def design_fsc(spec: Any, timing: Timing, distance_track: float) -> FeedforwardI
     table = np.concatenate([u, np.zeros(steps + 1 - N)])
     ref = nominal_response(Phi, G0, G1, plant.C[0], table)
     ref[-1] = distance_track if abs(ref[-1] - distance_track) < 1e-9 * scale else ref[-1]
+    if cfg.reference_plant is not None:
+        table, ref = _plant_reference(cfg, timing, table, source, key)
     info = {
         "kind": "fsc", "cost": cfg.cost, "base": cfg.base if cfg.cost == "shaped" else None,
         "samples": N, "design_plant": cfg.plant, "delay_s": plant.delay if cfg.delay else 0.0,
         "frequencies_hz": list(cfg.frequencies_hz), "band_pct": cfg.band_pct,
-        "weight": cfg.weight, "rest_step": steps, "terminal_residual": resid,
+        "weight": cfg.weight, "rest_step": steps, "reference_plant": cfg.reference_plant,
+        "terminal_residual": resid,
         "input_energy_a2": float(u @ u), "input_peak_a": float(np.max(np.abs(u))),
     }
     return FeedforwardInput(spec.name, float(distance_track), table, ref, info)

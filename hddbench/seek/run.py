@@ -29,7 +29,7 @@ from ..results import atomic_directory, now_iso, provenance, write_json
 from ..run import case_info, design_controller, design_record
 from .config import SeekConfig
 from .evaluate import SEEK_METRICS, SeekFigures, evaluate_seek, summarise_seek
-from .feedforward import FeedforwardInput, build_feedforward
+from .feedforward import FeedforwardInput, build_feedforward, feedforward_records
 from .simulate import SeekInput, SeekResult, seek_grid, simulate_seek
 
 __all__ = ["SeekOutput", "seek_inputs", "run_seek", "write_seek_run"]
@@ -169,11 +169,7 @@ def design_json(output: SeekOutput) -> dict[str, Any]:
     else:
         rec.update({"name": "open loop", "kind": "none", "hold_schedule": [1.0],
                     "sample_time": cfg.plants.timing.sample_time})
-    rec["feedforward"] = [
-        {"name": f.name, "distance_track": f.distance_track, **f.info,
-         "control_a": f.control.tolist(), "reference_track": f.reference.tolist()}
-        for f in output.feedforwards
-    ]
+    rec["feedforward"] = feedforward_records(output.feedforwards)
     return rec
 
 

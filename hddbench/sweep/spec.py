@@ -50,7 +50,7 @@ __all__ = [
 ]
 
 #: The benchmark's own perturbation sets (names of :func:`hddbench.plants.load_plant_set`).
-NAMED_SETS = ("nss-v1", "nss-v2")
+NAMED_SETS = ("nss-v1", "nss-v2", "nss-v2-seek")
 #: Monte Carlo spread laws: delta [%] ~ U(-w, w) or N(0, w^2).
 DISTRIBUTIONS = ("uniform", "normal")
 QUANTITIES = ("loop_gain", "fn", "zeta", "gain")
