@@ -52,6 +52,7 @@ __all__ = [
     "resolve_plant_set",
     "resolve_plant",
     "resolve_disturbances",
+    "load_task_experiment",
 ]
 
 DEFAULT_DESIGN_PLANT = "nss-v1"
@@ -503,6 +504,16 @@ def load_experiment(path: Path) -> RunConfig:
     """
     path = Path(path)
     return experiment_from_dict(load_yaml(path), str(path), path.parent)
+
+
+def load_task_experiment(path: Path) -> Any:
+    """An experiment of any task: a :class:`RunConfig` (track following) or, for ``task: seek``,
+    a :class:`hddbench.seek.config.SeekConfig`; both have ``name``, ``source`` and ``hash``."""
+    if load_yaml(Path(path)).get("task") == "seek":
+        from .seek.config import load_seek_experiment
+
+        return load_seek_experiment(Path(path))
+    return load_experiment(path)
 
 
 def experiment_from_dict(raw: dict[str, Any], source: str, base: Path) -> RunConfig:

@@ -25,7 +25,12 @@ import yaml
 from typer.testing import CliRunner
 
 from hddbench.cli import app
-from hddbench.config import config_hash, load_controller_file, load_experiment
+from hddbench.config import (
+    config_hash,
+    load_controller_file,
+    load_experiment,
+    load_task_experiment,
+)
 from hddbench.metrics import METRICS, MetricInfo
 from hddbench.regress import (
     Tolerance,
@@ -524,7 +529,7 @@ def test_committed_ci_baselines_match_their_experiments():
     files = sorted(CI_DIR.glob("*.yaml"))
     assert CI_DEMO in files
     for exp in files:
-        cfg = load_experiment(exp)
+        cfg = load_task_experiment(exp)  # track following or seek
         path = REPO / "results" / "baselines" / f"{cfg.name}.json"
         rec = read_baseline(path)
         assert rec["experiment"] == cfg.name
