@@ -63,6 +63,9 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("eps Ts 3e-4", {**ORIGINAL, "eps": 3.0}),
     ("eps Ts 3e-3", {**ORIGINAL, "eps": 30.0}),
     ("eps Ts 3e-2", {**ORIGINAL, "eps": 300.0}),
+    ("integrator: accumulator (z_q = Qe Ts q)", {**ORIGINAL, "integrator": "accumulator"}),
+    ("integrator: accumulator, q noise 1e-2", {**ORIGINAL, "integrator": "accumulator",
+                                              "integrator_noise": 1e-2}),
     ("uncertainty z1 = eta Wt u_p, effort 1", {**ORIGINAL, "uncertainty_channel": "plant-input",
                                                "effort": 1.0}),
     ("uncertainty z1 = eta Wt u_p, effort 0.1", {**ORIGINAL, "uncertainty_channel": "plant-input",
@@ -86,6 +89,7 @@ VARIANTS += [
     ("Wt u_p, effort 0.01: sensor_noise 0.01", {**_WT, "sensor_noise": 0.01}),
     ("Wt u_p, effort 0.01: sensor_noise 0.001", {**_WT, "sensor_noise": 0.001}),
     ("Wt u_p, effort 0.01: eps Ts 3e-2", {**_WT, "eps": 300.0}),
+    ("Wt u_p, effort 0.01: accumulator", {**_WT, "integrator": "accumulator"}),
     ("Wt u_p, effort 0.01: eta 0.3", {**_WT, "eta": 0.3}),
     ("Wt u_p, effort 0.01: eta 3", {**_WT, "eta": 3.0}),
 ]

@@ -331,3 +331,22 @@ def test_paper_config_reading_gives_the_papers_order_and_sigma_ratio(di) -> None
     assert row["split"][0] == pytest.approx(0.05, abs=1e-6)  # short first segment: not Fig. 8
     bad = study_ohno_hara.study_row(study_ohno_hara.paper_config(), {"effort": 0.0})
     assert "D12 does not have full column rank" in bad["error"]
+
+
+def test_accumulator_integrator_gives_a_pole_at_one_and_a_stable_loop(di) -> None:
+    """SDHINF.md section 3's alternative: the lifted accumulator. The returned controller has
+    an exact pole at z = 1 (integral action: infinite DC gain), the designed loop is the
+    sb10dd loop of the augmented problem, and the loop on the plant is stable."""
+    cfg = SdhinfConfig(cells=16, integrator="accumulator", implementation="ghf", table=False)
+    ctrl = design(cfg, di)
+    poles = np.linalg.eigvals(ctrl.A)
+    assert np.min(np.abs(poles - 1.0)) < 1e-12
+    assert close_loop(di.nominal, ctrl, di.timing, 1).stable
+    info = ctrl.info
+    assert info["controller_order"] == ctrl.order == 8  # 2 + 3 (Wt) + 1 (Ws) + q-estimate + q
+    assert info["implementations"]["ghf"]["closed_loop_hinf"] == pytest.approx(
+        info["gamma_achieved"], rel=1e-6)
+    # the e-shift design instead has its slowest pole at exp(-eps Ts), not at 1
+    eps_ctrl = design(SdhinfConfig(cells=16, implementation="ghf", table=False), di)
+    slow = np.max(np.abs(np.linalg.eigvals(eps_ctrl.A)))
+    assert slow == pytest.approx(np.exp(-3e-3), abs=1e-5)

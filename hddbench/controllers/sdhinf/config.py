@@ -106,6 +106,12 @@ class SdhinfConfig(BaseModel):
     delay: float | None = Field(
         None, ge=0, description="design-model input delay [s] (default: the design model's)"
     )
+    integrator: Literal["eps-shift", "accumulator"] = Field(
+        "eps-shift", description="servo integrator: Qe/(s + eps) in W, or a lifted accumulator"
+    )
+    integrator_noise: float = Field(
+        1e-3, gt=0, description="accumulator measurement noise (integrator: accumulator)"
+    )
     delay_position: Literal["after-hold", "before-hold"] = Field(
         "after-hold", description="actuator delay, or computation delay (penalties see it)"
     )
@@ -151,4 +157,5 @@ class SdhinfConfig(BaseModel):
             uncertainty_channel=self.uncertainty_channel,
             effort=self.effort,
             delay_before_hold=self.delay_position == "before-hold",
+            integrator=self.integrator,
         )

@@ -35,7 +35,7 @@ from .holds import (
     hold_function,
     parse_implementation,
 )
-from .problem import HinfProblem
+from .problem import HinfProblem, with_accumulator
 from .synthesis import HinfDesign, LiftedController, closed_loop, discrete_hinf_norm, synthesise
 
 __all__ = ["design", "Implementation", "to_controller", "lifted_problem", "implementation_segments"]
@@ -91,6 +91,18 @@ def to_controller(
     return Controller(
         K.Ak, -K.Bk, K.Ck, -K.Dk, sample_time, HoldSchedule(segments), name, "sdhinf", info
     )
+
+
+def with_integrator(K: LiftedController) -> LiftedController:
+    """The single-input controller of an accumulator design (:func:`~.problem.with_accumulator`).
+
+    ``K`` reads ``[y; q]``; the result carries its own ``q[k+1] = q[k] + y[k]``:
+    ``A = [[Ak, Bk_q], [0, 1]]``, ``B = [Bk_y; 1]``, ``C = [Ck, Dk_q]``, ``D = Dk_y``.
+    """
+    nk = K.order
+    A = np.block([[K.Ak, K.Bk[:, 1:2]], [np.zeros((1, nk)), np.ones((1, 1))]])
+    B = np.vstack([K.Bk[:, 0:1], np.ones((1, 1))])
+    return LiftedController(A, B, np.hstack([K.Ck, K.Dk[:, 1:2]]), K.Dk[:, 0:1])
 
 
 #: Largest relative change of the controller's frequency response a reduction may cause.
@@ -178,7 +190,15 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
     gp = build_generalised_plant(cfg.weights(Ts), model, Ts)
     Nf = cfg.cells
     fine = tuple([1.0 / Nf] * Nf)
-    ghf_problem = lifted_problem(gp, Ts, Nf, fine)
+    accumulator = cfg.integrator == "accumulator"
+
+    def problem_at(segments: tuple[float, ...]) -> HinfProblem:
+        problem = lifted_problem(gp, Ts, Nf, segments)
+        if accumulator:  # z_q = Qe Ts q: the error's integral weighted by Qe [1/s]
+            problem = with_accumulator(problem, cfg.qe * Ts, cfg.integrator_noise)
+        return problem
+
+    ghf_problem = problem_at(fine)
     ghf = synthesise(ghf_problem, cfg.gamma_factor, cfg.gamma_rtol)
     K = minimal_controller(ghf.controller, cfg.minreal_tol)
     H = hold_function(K)
@@ -196,7 +216,7 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
         segs = fine if name == "ghf" else implementation_segments(name, cfg, Hp, quality)
         Hc = average_hold(H, cells, segs)
         Kimpl = LiftedController(K.Ak, K.Bk, Hc[:, :nk], Hc[:, nk:])
-        problem = ghf_problem if name == "ghf" else lifted_problem(gp, Ts, Nf, segs)
+        problem = ghf_problem if name == "ghf" else problem_at(segs)
         norm = discrete_hinf_norm(*closed_loop(problem, Kimpl))
         direct: HinfDesign | None = ghf
         if name != "ghf" and (cfg.table or (cfg.direct and name == cfg.implementation)):
@@ -219,8 +239,8 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
         "gamma_achieved": ghf.gamma_achieved,
         "iterations": ghf.iterations,
         "cells": Nf,
-        "controller_order_full": ghf.controller.order,
-        "controller_order": nk,
+        "controller_order_full": ghf.controller.order + int(accumulator),
+        "controller_order": nk + int(accumulator),
         "minreal_tol": cfg.minreal_tol,
         "hold_function": Hp.tolist(),
         "hold_coordinates": "principal directions of xhat = [x_c; y] (unit closed-loop covariance)",
@@ -248,4 +268,6 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
     else:
         Kout = chosen.controller
         info["gamma_returned"] = _finite(chosen.closed_loop_hinf)
+    if accumulator:
+        Kout = with_integrator(Kout)
     return to_controller(Kout, chosen.segments, Ts, cfg.name, info)

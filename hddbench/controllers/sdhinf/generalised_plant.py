@@ -88,6 +88,9 @@ class WeightParameters:
     ``u_p`` the control as it reaches the plant); ``effort`` adds ``z3 = effort u``;
     ``delay_before_hold`` makes the penalties on ``u`` see it delayed (a computation delay in
     front of the D/A) instead of as the controller puts it out (an actuator delay behind it).
+    ``integrator`` is ``"eps-shift"`` (``Qe/(s + eps)`` in ``W``) or ``"accumulator"`` (``W``
+    keeps only ``Ws``; the servo integrator is a discrete accumulator added to the lifted
+    problem, :func:`~.problem.with_accumulator`).
     """
 
     qe: float
@@ -104,6 +107,7 @@ class WeightParameters:
     uncertainty_channel: str = "control"
     effort: float = 0.0
     delay_before_hold: bool = False
+    integrator: str = "eps-shift"
 
 
 def second_order_section(
@@ -149,7 +153,13 @@ def uncertainty_weight(p: WeightParameters) -> Matrices:
 
 
 def disturbance_weight(p: WeightParameters) -> Matrices:
-    """``W = Qe / (s + eps) + beta / (s + alpha)`` of eq. (3) with the servo pole at -eps."""
+    """``W = Qe / (s + eps) + beta / (s + alpha)`` of eq. (3) with the servo pole at -eps.
+
+    With ``p.integrator == "accumulator"`` only ``Ws = beta / (s + alpha)``.
+    """
+    if p.integrator == "accumulator":
+        return (np.array([[-p.alpha]]), np.array([[p.alpha]]), np.array([[p.beta / p.alpha]]),
+                np.zeros((1, 1)))
     A = np.diag([-p.eps, -p.alpha])
     B = np.array([[1.0], [p.alpha]])
     C = np.array([[p.qe, p.beta / p.alpha]])

@@ -16,7 +16,7 @@ from scipy.linalg import svdvals
 from ...errors import DesignError
 from ...lifting import LiftedPlant
 
-__all__ = ["HinfProblem", "check_assumptions"]
+__all__ = ["HinfProblem", "check_assumptions", "with_accumulator"]
 
 _RANK_RTOL = 1e-10
 _CIRCLE_TOL = 1e-7
@@ -150,3 +150,35 @@ def check_assumptions(problem: HinfProblem) -> None:
                 f"(A4) the w-to-y map has an invariant zero on the unit circle at "
                 f"{_mode_text(lam)}: a mode on the unit circle is not excited by w"
             )
+
+
+def with_accumulator(problem: HinfProblem, weight: float, noise: float) -> HinfProblem:
+    """The problem with a servo accumulator ``q`` (SDHINF.md section 3, the alternative form).
+
+    ``q[k+1] = q[k] + C2 xi[k]`` (the sampled error without its noise), penalised as
+    ``z_q = weight q`` and measured as ``y_q = q + noise v_q``. The controller of the
+    augmented problem reads ``[y; y_q]``; implemented with its own accumulator
+    (:func:`~.design.with_integrator`) it has a pole at ``z = 1``: true integral action.
+
+    Parameters
+    ----------
+    weight : float
+        Cost per unit of ``q`` (time normalised to Ts: ``Qe Ts`` makes ``z_q`` the integral of
+        the error weighted by ``Qe`` [1/s]).
+    noise : float
+        Weight of the accumulator's measurement noise (> 0: full row rank of ``D21``).
+    """
+    n, nw = problem.n, problem.B1.shape[1]
+    nz, ny, nu = problem.C1.shape[0], problem.nmeas, problem.ncon
+    A = np.block([[problem.A, np.zeros((n, ny))], [problem.C2, np.eye(ny)]])
+    # q integrates the noise-free sampled error C2 xi: an accumulator driven by the measured
+    # y itself (noise included) has its input known exactly, an invariant zero at z = 1 (A4).
+    B1 = np.block([[problem.B1, np.zeros((n, ny))], [np.zeros((ny, nw + ny))]])
+    B2 = np.vstack([problem.B2, problem.D22])
+    C1 = np.block([[problem.C1, np.zeros((nz, ny))], [np.zeros((ny, n)), weight * np.eye(ny)]])
+    D11 = np.block([[problem.D11, np.zeros((nz, ny))], [np.zeros((ny, nw + ny))]])
+    D12 = np.vstack([problem.D12, np.zeros((ny, nu))])
+    C2 = np.block([[problem.C2, np.zeros((ny, ny))], [np.zeros((ny, n)), np.eye(ny)]])
+    D21 = np.block([[problem.D21, np.zeros((ny, ny))], [np.zeros((ny, nw)), noise * np.eye(ny)]])
+    D22 = np.vstack([problem.D22, np.zeros((ny, nu))])
+    return HinfProblem(A, B1, B2, C1, D11, D12, C2, D21, D22)
