@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -68,7 +70,8 @@ def _ode_cost(plant, Ts, wb, hb, x0, u_before, w_vals, u_vals):
 
         def f(t, s, ud=ud, un=un, w=w):
             x = s[:n]
-            z = plant.C1 @ x + plant.D11 @ w + plant.D12[:, 0] * un
+            uz = ud if plant.cost_sees_delay else un
+            z = plant.C1 @ x + plant.D11 @ w + plant.D12[:, 0] * uz
             return np.concatenate([plant.A @ x + plant.B1 @ w + plant.B2[:, 0] * ud, [z @ z]])
 
         sol = solve_ivp(f, (a, b), y, method="DOP853", rtol=1e-13, atol=1e-15)
@@ -76,11 +79,14 @@ def _ode_cost(plant, Ts, wb, hb, x0, u_before, w_vals, u_vals):
     return y[-1] / Ts
 
 
-@pytest.mark.parametrize("delay_frac", [0.0, 0.37])
-def test_lifted_cost_equals_ode_integral(delay_frac: float) -> None:
+@pytest.mark.parametrize(("delay_frac", "cost_sees_delay"), [(0.0, False), (0.37, False),
+                                                             (0.37, True)])
+def test_lifted_cost_equals_ode_integral(delay_frac: float, cost_sees_delay: bool) -> None:
+    """Also with the penalty on the delayed input (a computation delay before the hold)."""
     rng = np.random.default_rng(5)
     Ts = 1e-3
     plant = _random_plant(rng, n=3, nw=2, p=2, delay=delay_frac * Ts)
+    plant = replace(plant, cost_sees_delay=cost_sees_delay)
     wb = np.concatenate([[0.0], np.sort(rng.uniform(0, 1, 4)), [1.0]])  # 5 non-uniform w cells
     hb = np.array([0.0, 0.55, 0.8, 1.0])  # non-uniform hold, r = 3
     lifted = lift_sampled_data(plant, Ts, wb, hb)
