@@ -333,7 +333,20 @@ class Run:
 
 
 def metrics_table(metrics: dict[str, Any], title: str) -> Any:
-    """The cases, mean and worst of ``metrics`` as a ``rich.table.Table`` (figures in %TP)."""
+    """The cases, mean and worst of ``metrics`` as a ``rich.table.Table`` (figures in %TP).
+
+    Parameters
+    ----------
+    metrics : dict
+        What ``metrics.json`` holds (:attr:`Run.metrics`).
+    title : str
+        Table title.
+
+    Returns
+    -------
+    rich.table.Table
+        The table ``hddbench simulate`` prints and :meth:`Run.table` renders as text.
+    """
     from rich.table import Table
 
     t = Table(title=title, caption="all figures in %TP")
@@ -371,7 +384,21 @@ def run_config(
 ) -> Run:
     """Run a validated :class:`~hddbench.config.RunConfig` (what :func:`run` ends in).
 
-    ``controller`` replaces the config's design (it must be what the config describes).
+    ``hddbench simulate`` calls this after loading the experiment and its overrides.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+    controller : Controller, optional
+        Replaces the config's design (it must be the controller the config describes).
+    analyse : bool
+        Add the loop analysis.
+    progress : callable, optional
+        ``progress(done, total)`` while simulating.
+
+    Returns
+    -------
+    Run
     """
     from threadpoolctl import threadpool_limits
 
@@ -583,7 +610,18 @@ def design_with_plants(
 
     An experiment (a mapping or YAML with a ``controller`` key) gives its controller and its
     plant set; a controller config is designed on ``plant``, else its own ``plant:`` key, else
-    ``nss-v1``.
+    ``nss-v1``.  ``hddbench design`` calls this.
+
+    Parameters
+    ----------
+    controller_config : path or dict
+        As :func:`design`.
+    plant : str or dict, optional
+        As :func:`design`.
+
+    Returns
+    -------
+    (Controller, PlantSet)
     """
     from .config import _controller_spec as spec_of
     from .config import experiment_from_dict, resolve_plant_set

@@ -380,3 +380,17 @@ def test_caches_never_change_a_figure():
     # another delay is another key
     other = cache.cached_discretise_period(p.A, p.B, p.C, p.delay * 1.5, TS, bounds, [0.0])
     assert not np.array_equal(other.input_maps[0], d.input_maps[0])
+
+
+def test_a_stage_from_python_control_equals_the_yaml_notches(demo_yaml_metrics):
+    """The notches as a python-control system at Ts/2: as_stage(...) == the YAML sections."""
+    from hddbench.controllers import as_stage
+    from hddbench.controllers.baseline import benchmark_notch_stage
+
+    notches = control.ss(*benchmark_notch_stage(), TS / 2)
+    stage = as_stage(notches, 2, TS)
+    assert _evaluate(series((PID_TF["num"], PID_TF["den"]), stage)) == demo_yaml_metrics
+    with pytest.raises(hddbench.ConfigError, match=r"this stage runs at Ts/2 = 1.893939394e-05"):
+        as_stage(control.ss(*benchmark_notch_stage(), TS), 2, TS)
+    with pytest.raises(hddbench.ConfigError, match="Stage objects"):
+        series((PID_TF["num"], PID_TF["den"]), notches)

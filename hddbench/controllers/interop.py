@@ -141,14 +141,14 @@ def series(first: Any, *stages: Stage) -> Series:
 
 
 # ---------------------------------------------------------------------------------- helpers
-def _check_dt(dt: Any, sample_time: float, what: str) -> None:
+def _check_dt(dt: Any, sample_time: float, what: str, rate: str = "Ts") -> None:
     if dt is None or dt is True:
         return
     if not np.isclose(float(dt), sample_time, rtol=DT_RTOL, atol=0.0):
+        where = "the plant samples at Ts" if rate == "Ts" else f"this stage runs at {rate}"
         raise ConfigError(
-            f"{what} has dt = {float(dt):.10g} s but the plant samples at Ts = "
-            f"{sample_time:.10g} s; a discrete controller must run at the plant's Ts "
-            f"(re-discretise it at Ts = {sample_time:.10g} s)"
+            f"{what} has dt = {float(dt):.10g} s but {where} = {sample_time:.10g} s; "
+            f"re-discretise it at {sample_time:.10g} s"
         )
 
 
@@ -195,7 +195,9 @@ def _tf_matrices(num: Any, den: Any, what: str) -> Matrices:
         raise ConfigError(f"{what}: {exc.detail}") from None
 
 
-def _from_python_control(sys: Any, sample_time: float, method: str | None) -> Matrices:
+def _from_python_control(
+    sys: Any, sample_time: float, method: str | None, rate: str = "Ts"
+) -> Matrices:
     import control
 
     what = f"python-control {type(sys).__name__}"
@@ -210,13 +212,13 @@ def _from_python_control(sys: Any, sample_time: float, method: str | None) -> Ma
             raise _continuous_refused(what, sample_time)
         sys = control.sample_system(sys, sample_time, method=method)
     else:
-        _check_dt(sys.dt, sample_time, what)
+        _check_dt(sys.dt, sample_time, what, rate)
     if isinstance(sys, control.TransferFunction):
         return _tf_matrices(sys.num[0][0], sys.den[0][0], what)
     return _siso_matrices(sys.A, sys.B, sys.C, sys.D, what)
 
 
-def _from_scipy(sys: Any, sample_time: float, method: str | None) -> Matrices:
+def _from_scipy(sys: Any, sample_time: float, method: str | None, rate: str = "Ts") -> Matrices:
     from scipy import signal
 
     what = f"scipy.signal {type(sys).__name__}"
@@ -225,17 +227,18 @@ def _from_scipy(sys: Any, sample_time: float, method: str | None) -> Matrices:
             raise _continuous_refused(what, sample_time)
         sys = sys.to_discrete(sample_time, method=method)
     else:
-        _check_dt(sys.dt, sample_time, what)
+        _check_dt(sys.dt, sample_time, what, rate)
     if isinstance(sys, signal.TransferFunction):
         return _tf_matrices(sys.num, sys.den, what)
     ss = sys.to_ss()
     return _siso_matrices(ss.A, ss.B, ss.C, ss.D, what)
 
 
-def _from_tuple(sys: tuple[Any, ...] | list[Any], sample_time: float) -> Matrices:
+def _from_tuple(sys: tuple[Any, ...] | list[Any], sample_time: float, rate: str = "Ts"
+                ) -> Matrices:
     n = len(sys)
     if n in (3, 5):
-        _check_dt(sys[-1], sample_time, f"the {n}-tuple system")
+        _check_dt(sys[-1], sample_time, f"the {n}-tuple system", rate)
         sys = sys[:-1]
         n -= 1
     if n == 2:
@@ -258,7 +261,9 @@ def _is_scipy_lti(obj: Any) -> bool:
     return mod.startswith("scipy.signal") and hasattr(obj, "dt") and hasattr(obj, "to_ss")
 
 
-def system_matrices(sys: Any, sample_time: float, method: str | None = None) -> Matrices:
+def system_matrices(
+    sys: Any, sample_time: float, method: str | None = None, rate: str = "Ts"
+) -> Matrices:
     """``(A, B, C, D)`` at ``sample_time`` of a SISO system in any accepted form.
 
     Parameters
@@ -269,6 +274,8 @@ def system_matrices(sys: Any, sample_time: float, method: str | None = None) -> 
         The rate the system must run at [s].
     method : str, optional
         Discretisation of a continuous system.
+    rate : str
+        How errors name ``sample_time`` (``"Ts"``, or ``"Ts/2"`` for a stage).
 
     Raises
     ------
@@ -276,11 +283,11 @@ def system_matrices(sys: Any, sample_time: float, method: str | None = None) -> 
         MIMO, improper, wrong dt, continuous without ``method``, or an unknown type.
     """
     if _is_python_control(sys):
-        return _from_python_control(sys, sample_time, method)
+        return _from_python_control(sys, sample_time, method, rate)
     if _is_scipy_lti(sys):
-        return _from_scipy(sys, sample_time, method)
+        return _from_scipy(sys, sample_time, method, rate)
     if isinstance(sys, (tuple, list)):
-        return _from_tuple(sys, sample_time)
+        return _from_tuple(sys, sample_time, rate)
     raise ConfigError(
         f"cannot use a {type(sys).__name__} as a controller: give a python-control "
         "TransferFunction/StateSpace, a scipy dlti, (num, den), (A, B, C, D), a Controller, "
@@ -327,7 +334,7 @@ def as_stage(
             stage_dt = float(sys[-1]) if has_dt else 1.0
         else:
             stage_dt = float(dt)
-    A, B, C, D = system_matrices(sys, stage_dt)
+    A, B, C, D = system_matrices(sys, stage_dt, rate=f"Ts/{m}")
     return Stage(A, B, C, D, m, name)
 
 
@@ -534,7 +541,22 @@ def load_mat_system(path: Any, variables: dict[str, str] | None = None,
 
 
 def check_mat_sample_time(system: MatSystem, sample_time: float, where: str, key: str) -> None:
-    """Raise when the file's ``Ts`` differs from the rate the system must run at."""
+    """Raise when the file's ``Ts`` differs from the rate the system must run at.
+
+    Parameters
+    ----------
+    system : MatSystem
+        What :func:`load_mat_system` read.
+    sample_time : float
+        The rate the stage runs at [s] (the plant's Ts, or Ts / m for a stage 2).
+    where, key : str
+        The file and the variable, for the message.
+
+    Raises
+    ------
+    ConfigError
+        Naming both sample times.
+    """
     if system.sample_time is None:
         return
     if not np.isclose(system.sample_time, sample_time, rtol=DT_RTOL, atol=0.0):
