@@ -15,13 +15,7 @@ Names are imported on first use (PEP 562), so ``import hddbench`` stays light.
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
-
-try:
-    __version__ = version("hddbench")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
-    __version__ = "0.0.0+unknown"
 
 #: public name -> module that defines it
 _LAZY = {
@@ -61,15 +55,27 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:  # pragma: no cover
+    __version__: str
     from . import controllers, figures
     from .api import Run, design, evaluate, load_plant_set, save_design
     from .controllers.base import Controller, HoldSchedule
     from .errors import ConfigError, DesignError, HddbenchError, ResultsError, SimulationError
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("hddbench")
+    except PackageNotFoundError:  # pragma: no cover - a source tree without install
+        return "0.0.0+unknown"
+
+
 def __getattr__(name: str) -> Any:
     """Import a public name's module on first access (PEP 562)."""
-    if name in _LAZY:
+    if name == "__version__":  # importlib.metadata alone costs more than the rest of the import
+        value: Any = _version()
+    elif name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
     elif name in _SUBMODULES:
         value = importlib.import_module(f"{__name__}.{name}")
