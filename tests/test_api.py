@@ -185,11 +185,14 @@ def test_python_control_ss_of_pid_with_notches(tmp_path):
     assert _evaluate(series(sys_, benchmark_notches())) == yaml_metrics
 
 
-def test_continuous_controller_with_method_is_discretised_as_python_control_does():
+def test_continuous_controller_with_method_is_discretised_as_python_control_does(tmp_path):
     pid_c = control.tf([1.04e-6, 8.13e-4, 0.575], [1.0, 2.64e4, 0.0]) * 2.64e4
     direct = _evaluate(pid_c, method="tustin")
-    by_hand = _evaluate(control.sample_system(pid_c, TS, method="tustin"))
-    assert direct == by_hand
+    disc = control.sample_system(pid_c, TS, method="tustin")
+    assert direct == _evaluate(disc)
+    yaml_metrics = _metrics_via_yaml(tmp_path, {"kind": "discrete", "stage1": {
+        "num": disc.num[0][0].tolist(), "den": disc.den[0][0].tolist()}})
+    assert direct == yaml_metrics
     lti = signal.lti([1.0, 50.0], [1.0, 5000.0])
     assert _evaluate(lti, method="bilinear") == _evaluate(lti.to_discrete(TS, method="bilinear"))
 
