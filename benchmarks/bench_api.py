@@ -16,7 +16,9 @@ The controller is a user's single-rate design: the benchmark's example PID times
 (4.1, 5, 8.2 kHz) discretised with python-control (Tustin, pre-warped), 8 states; it is stable
 on all 30 cases.
 
-Run: ``python benchmarks/bench_api.py`` (the machine is shared: compare ratios, not seconds).
+Run: ``python benchmarks/bench_api.py`` (the machine is shared: compare ratios, not seconds;
+the CPU time of the calls, all threads summed, is printed too: on a loaded machine it is the
+better measure of the work).
 """
 
 from __future__ import annotations
@@ -76,11 +78,13 @@ def evaluate_times() -> dict[str, float]:
     t_first = time.perf_counter() - t0
     assert first.summary["stable_cases"] == 30, first.summary["unstable_cases"]
     later = float("inf")
+    later_cpu = float("inf")
     same = float("inf")
     for i in range(REPEATS_EVAL):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         hddbench.evaluate(base * (1.0 + 0.002 * (i + 1)), revolutions=100, analyse=False)
         later = min(later, time.perf_counter() - t0)
+        later_cpu = min(later_cpu, time.process_time() - c0)
         t0 = time.perf_counter()
         again = hddbench.evaluate(base, revolutions=100, analyse=False)
         same = min(same, time.perf_counter() - t0)
@@ -98,7 +102,8 @@ def evaluate_times() -> dict[str, float]:
             t0 = time.perf_counter()
             simulate_loops(out.loops, dist.loop_inputs(), sample_time=ts, skip=start)
             engine = min(engine, time.perf_counter() - t0)
-    return {"first": t_first, "later": later, "same": same, "engine": engine}
+    return {"first": t_first, "later": later, "later_cpu": later_cpu, "same": same,
+            "engine": engine}
 
 
 def main() -> None:
@@ -115,6 +120,7 @@ def main() -> None:
     print(f"  first call (cold caches)          {ev['first']:7.3f} s")
     print(f"  later calls, new gain each time   {ev['later']:7.3f} s  "
           f"(target 0.15 s: {'met' if ev['later'] < 0.15 else 'NOT met'})")
+    print(f"  the same, CPU time (all threads)  {ev['later_cpu']:7.3f} s")
     print(f"  later calls, same controller      {ev['same']:7.3f} s")
     print(f"  engine alone (simulate_loops)     {ev['engine']:7.3f} s")
     print(f"  evaluate / engine = {ev['later'] / ev['engine']:.2f}; "
