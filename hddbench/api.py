@@ -349,12 +349,16 @@ def metrics_table(metrics: dict[str, Any], title: str) -> Any:
     """
     from rich.table import Table
 
-    t = Table(title=title, caption="all figures in %TP")
+    figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
+    columns = (TABLE_COLUMNS if figures is None
+               else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures])
+    caption = "all figures in %TP" if figures is None else None
+    t = Table(title=title, caption=caption)
     t.add_column("case")
     t.add_column("stable")
-    for _, head in TABLE_COLUMNS:
+    for _, head in columns:
         t.add_column(head, justify="right")
-    cols = [k for k, _ in TABLE_COLUMNS]
+    cols = [k for k, _ in columns]
     for c in metrics["cases"]:
         t.add_row(c["label"], _fmt(c["stable"]), *(_fmt(c.get(k)) for k in cols))
     s = metrics["summary"]

@@ -327,6 +327,19 @@ BUILTIN_DISTURBANCES = {
 }
 
 
+#: Disturbance sets of other benchmark problems (``name:`` -> module with its config model).
+_PROBLEM_DISTURBANCES = {"ieej-ds": "hddbench.problems.ieej_ds.disturbances"}
+
+
+def _problem_disturbances(raw: dict[str, Any], path: Path | None) -> Any:
+    """A problem's disturbance config (``name: ieej-ds``); relative files next to ``path``."""
+    import importlib
+
+    mod = importlib.import_module(_PROBLEM_DISTURBANCES[raw["name"]])
+    cfg = validate(mod.IeejDisturbanceConfig, raw, str(path) if path else "disturbances")
+    return mod.resolve_files(cfg, path.parent) if path is not None else cfg
+
+
 @dataclass(frozen=True)
 class ControllerSpec:
     """A validated controller config of some kind, with where it came from."""
@@ -346,7 +359,7 @@ class RunConfig:
     source: str
     plant_selection: Any
     plants: PlantSet
-    disturbances: DisturbanceConfig | None
+    disturbances: Any  # DisturbanceConfig (NSS), a problem's config, or None (replay)
     replay_path: Path | None
     controller: ControllerSpec
     simulation: SimulationSettings
@@ -468,11 +481,11 @@ def resolve_plant(
 
 def resolve_disturbances(
     value: str | DisturbanceConfig | ReplayConfig, base: Path, source: str
-) -> tuple[DisturbanceConfig | None, Path | None]:
+) -> tuple[Any, Path | None]:
     """An experiment's ``disturbances``: generated settings or a replay file (relative to
     ``base``)."""
     replay: Path | None = None
-    dist: DisturbanceConfig | None = None
+    dist: Any = None  # DisturbanceConfig, or a problem's own (hddbench.problems)
     if isinstance(value, ReplayConfig):
         replay = (base / value.replay).resolve()
     elif isinstance(value, DisturbanceConfig):
@@ -481,12 +494,20 @@ def resolve_disturbances(
         name = value
         if name.endswith((".yaml", ".yml")):
             dpath = base / name
-            dist = validate(DisturbanceConfig, load_yaml(dpath), str(dpath))
+            draw = load_yaml(dpath)
+            if draw.get("name") in _PROBLEM_DISTURBANCES:
+                dist = _problem_disturbances(draw, dpath)
+            else:
+                dist = validate(DisturbanceConfig, draw, str(dpath))
         elif name in BUILTIN_DISTURBANCES:
             dist = BUILTIN_DISTURBANCES[name]
+        elif name in _PROBLEM_DISTURBANCES:
+            dist = _problem_disturbances({"name": name}, None)
         else:
             raise ConfigError(
-                unknown_name_message("disturbance set", name, BUILTIN_DISTURBANCES)
+                unknown_name_message(
+                    "disturbance set", name, [*BUILTIN_DISTURBANCES, *_PROBLEM_DISTURBANCES]
+                )
                 + " or a path to a .yaml file, or {replay: file.npz}",
                 source,
                 "disturbances",

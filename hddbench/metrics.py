@@ -77,6 +77,12 @@ METRICS: dict[str, MetricInfo] = {
     "control_peak_a": MetricInfo("A", "lower", "peak |control input|"),
     "control_rate_peak_a": MetricInfo("A", "lower", "largest change of the held control input "
                                       "between consecutive hold values"),
+    # the IEEJ dual-stage benchmark (hddbench.problems.ieej_ds.evaluation)
+    "yc_3sigma": MetricInfo("%TW", "lower", "3 sigma of the head position yc on the fast grid"),
+    "ycp_max_abs": MetricInfo("nm", "lower", "peak PZT stroke |ycp| over the window"),
+    "e_nrpe_3sigma": MetricInfo("%TW", "lower", "NRPE 3 sigma of the sampled error"),
+    "e_rpe_pp": MetricInfo("%TW", "lower", "peak-to-peak RPE of the sampled error"),
+    "e_3sigma": MetricInfo("%TW", "lower", "3 sigma of the sampled error"),
 }
 PES_METRICS = ("nrpe_3sigma", "rpe_pp", "pes_3sigma", "tpe_pp")
 

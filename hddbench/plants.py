@@ -172,7 +172,9 @@ ArrayLike = Any
 class PlantSet:
     """The cases one experiment runs, with the drive's timing and the design model.
 
-    Iterating yields :class:`Plant` objects in case order.
+    Iterating yields :class:`Plant` objects in case order.  ``problem`` names the benchmark
+    problem whose disturbances, evaluation and report apply (``nss``, or one of
+    :data:`hddbench.problems.PROBLEMS`).
     """
 
     name: str
@@ -180,6 +182,7 @@ class PlantSet:
     timing: Timing
     nominal: Plant
     description: str = ""
+    problem: str = "nss"
 
     def __iter__(self) -> Iterator[Plant]:
         return iter(self.plants)
@@ -470,7 +473,18 @@ _PLANT_SETS = {
     "nss-v2-seek-nominal": lambda: _single(
         "nss-v2-seek-nominal", nss_seek_nominal(), NSS_TIMING, "seek design model: 1/s^2 + delay"
     ),
+    "ieej-ds": lambda: _problem_plant_set("ieej_ds", "port"),
+    "ieej-ds-exact-dc": lambda: _problem_plant_set("ieej_ds", "exact"),
 }
+
+
+def _problem_plant_set(problem: str, variant: str) -> PlantSet:
+    """A plant set registered by a problem module (imported only now)."""
+    import importlib
+
+    mod = importlib.import_module(f"hddbench.problems.{problem}.plants")
+    ps: PlantSet = mod.ieej_plant_set(variant)
+    return ps
 
 
 def plant_set_names() -> list[str]:
@@ -486,7 +500,8 @@ def load_plant_set(name: str) -> PlantSet:
     name : str
         One of :func:`plant_set_names`: ``nss-v1`` (30 cases), ``nss-v2`` (54 cases),
         ``nss-v1-nominal``, ``nss-v2-nominal``, ``cra-2nd-order``, ``double-integrator``,
-        ``nss-v2-seek`` (54 seek cases), ``nss-v2-seek-nominal`` (its design model).
+        ``nss-v2-seek`` (54 seek cases), ``nss-v2-seek-nominal`` (its design model),
+        ``ieej-ds`` (the IEEJ dual-stage benchmark's 9 cases), ``ieej-ds-exact-dc``.
 
     Raises
     ------

@@ -386,6 +386,9 @@ def write_report(folder: Path, output: Any = None) -> Path:
         if output is None:
             raise ResultsError(f"{folder} is not a complete run folder: missing run.json")
         run_info = _run_info_from_output(output)
+    problem = _problem_of(folder)
+    if problem is not None:
+        return _problem_report(folder, problem, run_info)
     data = load_run_data(folder, run_info)
     for name in REPORT_FILES:  # a stale figure must not survive a rebuild
         (folder / name).unlink(missing_ok=True)
@@ -394,10 +397,34 @@ def write_report(folder: Path, output: Any = None) -> Path:
     return folder / "report.md"
 
 
+def _problem_of(folder: Path) -> str | None:
+    """The benchmark problem of a run folder other than NSS (``metrics.json`` ``problem``)."""
+    metrics = read_json(folder / "metrics.json")
+    problem = metrics.get("problem")
+    return None if problem in (None, "nss") else str(problem)
+
+
+def _problem_report(folder: Path, problem: str, run_info: dict[str, Any] | None) -> Path:
+    """The report of a run of another benchmark problem (hddbench.problems)."""
+    from .problems.ieej_ds.report import write_ieej_report
+
+    if problem != "ieej-ds":
+        raise ResultsError(f"{folder}: no report for benchmark problem '{problem}'")
+    run = run_info if run_info is not None else read_json(folder / "run.json")
+    try:
+        config = yaml.safe_load((folder / "config.yaml").read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ResultsError(f"{folder}/config.yaml: cannot read ({exc})") from None
+    return write_ieej_report(folder, run, config, read_json(folder / "metrics.json"))
+
+
 def _stage_copy(src: Path, dst: Path) -> None:
     """Hard-link (or copy) every file of ``src`` but the report's own into ``dst``."""
+    from .problems.ieej_ds.report import IEEJ_REPORT_FILES
+
+    skip = {*REPORT_FILES, *IEEJ_REPORT_FILES}
     for item in src.iterdir():
-        if item.name in REPORT_FILES:
+        if item.name in skip:
             continue
         target = dst / item.name
         if item.is_dir():

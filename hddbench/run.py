@@ -58,7 +58,12 @@ def design_controller(spec: ControllerSpec, plants: PlantSet | None = None) -> C
         if plants is not None
         else load_plant_set(DEFAULT_DESIGN_PLANT)
     )
-    ctrl = controller_kind(spec.kind).design(spec.config, design_plants)
+    try:
+        ctrl = controller_kind(spec.kind).design(spec.config, design_plants)
+    except ConfigError as exc:
+        if exc.source is not None:
+            raise
+        raise ConfigError(exc.detail, spec.source, exc.key) from None  # name the controller file
     if plants is not None and not np.isclose(
         ctrl.sample_time, plants.timing.sample_time, rtol=1e-9, atol=0
     ):
@@ -136,7 +141,13 @@ def run_experiment(
 
     With ``analyse`` the loop analysis (hddbench.analysis: margins, S/T, PSDs, per-source PES)
     is added to the metrics and kept for ``analysis.npz`` / ``analysis.json``.
+
+    A plant set of another benchmark problem (``PlantSet.problem``, e.g. the IEEJ dual-stage
+    benchmark) runs the same stages with that problem's inputs, window and figures
+    (:mod:`hddbench.problems`).
     """
+    if cfg.plants.problem != "nss":
+        return _run_problem(cfg, controller, progress, keep_control, analyse)
     started = now_iso()
     t0 = time.perf_counter()
     plants = cfg.plants
@@ -182,10 +193,30 @@ def run_experiment(
     )
 
 
+def _run_problem(
+    cfg: RunConfig,
+    controller: Controller | None,
+    progress: Callable[[int, int], None] | None,
+    keep_control: bool,
+    analyse: bool,
+) -> RunOutput:
+    """:func:`run_experiment` for a plant set of another problem (hddbench.problems)."""
+    import importlib
+
+    from .problems import PROBLEMS
+
+    mod = importlib.import_module(PROBLEMS[cfg.plants.problem] + ".run")
+    out: RunOutput = mod.run_problem(
+        cfg, controller=controller, progress=progress, keep_control=keep_control, analyse=analyse
+    )
+    return out
+
+
 def _metrics_csv(path: Path, metrics: dict[str, Any]) -> None:
     from .analysis import ANALYSIS_METRICS
 
-    cols = ["index", "label", "model", "loop_gain", "stable", "spectral_radius", *METRIC_COLUMNS]
+    figures = metrics.get("figures", METRIC_COLUMNS)  # a problem's own figures (hddbench.problems)
+    cols = ["index", "label", "model", "loop_gain", "stable", "spectral_radius", *figures]
     cols += [c for c in ANALYSIS_METRICS if metrics["cases"] and c in metrics["cases"][0]]
     with path.open("w", newline="") as fh:
         wr = csv.writer(fh)

@@ -20,6 +20,17 @@ stage1, Ts / rate_multiple for stage2) and ``hold_segments``; ``variables`` rena
     stage2: {rate_multiple: 2, file: notches.mat}
 
 ``controller.mat`` written by ``hddbench design`` is such a file.
+
+A stage 2 may give ``sample_time`` [s] instead of ``rate_multiple``; it must divide Ts.
+
+A multi-actuator controller (one output per plant input, e.g. a dual-stage VCM + PZT loop)
+gives each actuator its own stages instead of ``stage1``/``stage2``::
+
+    actuators:
+      vcm: {stage1: {A: ..., B: ..., C: ..., D: ...}, stage2: {rate_multiple: 2, sections: [...]}}
+      pzt: {stage1: {...}, stage2: {...}}
+
+Every actuator reads the same error; the names must be the plant's inputs.
 """
 
 from __future__ import annotations
@@ -36,7 +47,7 @@ from .base import Controller, HoldSchedule, tf_to_ss
 from .baseline import series_state_space
 from .interop import MatSystem, check_mat_sample_time, load_mat_system
 
-__all__ = ["LinearSection", "Stage2", "DiscreteConfig", "design"]
+__all__ = ["LinearSection", "Stage2", "ActuatorStages", "DiscreteConfig", "design"]
 
 Matrix = list[list[float]] | list[float] | float
 
@@ -124,23 +135,52 @@ class LinearSection(BaseModel):
 
 
 class Stage2(BaseModel):
-    """Sections in series, run at ``Ts / rate_multiple`` behind stage 1."""
+    """Sections in series, run at ``Ts / rate_multiple`` behind stage 1.
+
+    ``sample_time`` [s] may be given instead of ``rate_multiple``; it must divide Ts.
+    """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
     rate_multiple: int = Field(2, ge=1)
+    sample_time: float | None = Field(None, gt=0.0, description="stage period [s], divides Ts")
     sections: list[LinearSection] | None = Field(None, min_length=1)
     file: str | None = Field(None, description=".mat file of the whole stage at Ts/m")
     variables: dict[str, str] | None = None
 
     @model_serializer(mode="wrap")
     def _serialise(self, handler: Any) -> dict[str, Any]:
-        return _drop_unset_file_keys(handler(self))
+        out = _drop_unset_file_keys(handler(self))
+        # an unset sample_time is left out, so configs without it keep their resolved form
+        if isinstance(out, dict) and out.get("sample_time") is None:
+            out.pop("sample_time", None)
+        return out
 
     @model_validator(mode="after")
     def _one_source(self) -> Stage2:
         if (self.sections is None) == (self.file is None):
             raise ValueError("give either sections or file (a .mat file of the stage)")
+        if "rate_multiple" in self.model_fields_set and self.sample_time is not None:
+            raise ValueError("give rate_multiple or sample_time, not both")
         return self
+
+    def multiple(self, Ts: float, key: str) -> int:
+        """The integer m with stage period Ts/m.
+
+        Raises
+        ------
+        ConfigError
+            A ``sample_time`` that does not divide Ts.
+        """
+        if self.sample_time is None:
+            return self.rate_multiple
+        m = Ts / self.sample_time
+        if round(m) < 1 or abs(m - round(m)) > 1e-6 * m:
+            raise ConfigError(
+                f"stage period {self.sample_time:.9g} s does not divide Ts = {Ts:.9g} s "
+                f"(Ts / period = {m:.6g}); a stage runs at Ts/m with m = 1, 2, 3, ...",
+                key=f"{key}.sample_time",
+            )
+        return int(round(m))
 
     def parts(self) -> list[LinearSection]:
         """The sections in series (one from :attr:`file`)."""
@@ -150,6 +190,14 @@ class Stage2(BaseModel):
         return list(self.sections)
 
 
+class ActuatorStages(BaseModel):
+    """One actuator's output: a stage at Ts, optionally a stage at Ts/m behind it."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    stage1: LinearSection
+    stage2: Stage2 | None = None
+
+
 class DiscreteConfig(BaseModel):
     """``kind: discrete``: a controller given as coefficients (module docstring)."""
 
@@ -157,8 +205,30 @@ class DiscreteConfig(BaseModel):
     kind: Literal["discrete"]
     name: str = "discrete"
     description: str = ""
-    stage1: LinearSection
+    stage1: LinearSection | None = None
     stage2: Stage2 | None = None
+    actuators: dict[str, ActuatorStages] | None = Field(
+        None, description="one output per plant input (a multi-actuator controller)"
+    )
+
+    @model_validator(mode="after")
+    def _one_layout(self) -> DiscreteConfig:
+        if self.actuators is not None:
+            if self.stage1 is not None or self.stage2 is not None:
+                raise ValueError("give stage1/stage2 or actuators, not both")
+            if not self.actuators:
+                raise ValueError("actuators needs at least one actuator")
+        elif self.stage1 is None:
+            raise ValueError("give stage1 (one actuator) or actuators (one entry per actuator)")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: Any) -> Any:
+        # a single-actuator config keeps its resolved form (and config hash): no actuators key
+        out = handler(self)
+        if isinstance(out, dict) and out.get("actuators") is None:
+            out.pop("actuators", None)
+        return out
 
     def with_base(self, base: Path, source: str, prefix: str = "") -> DiscreteConfig:
         """Resolve ``file`` entries relative to ``base`` and check they can be read.
@@ -184,20 +254,32 @@ class DiscreteConfig(BaseModel):
                 raise ConfigError(f"{path.name}: {exc.detail}", source, full) from None
             return str(path)
 
-        s1 = self.stage1
-        stage1 = s1.model_copy(update={"file": resolve(s1.file, s1.variables, "stage1.file")})
-        stage2 = self.stage2
-        if stage2 is not None:
-            stage2 = stage2.model_copy(
-                update={"file": resolve(stage2.file, stage2.variables, "stage2.file")}
-            )
-            if stage2.sections is not None:
-                secs = [
-                    sec.model_copy(update={"file": resolve(
-                        sec.file, sec.variables, f"stage2.sections.{i}.file")})
-                    for i, sec in enumerate(stage2.sections)
-                ]
-                stage2 = stage2.model_copy(update={"sections": secs})
+        def stages(
+            s1: LinearSection, stage2: Stage2 | None, at: str
+        ) -> tuple[LinearSection, Stage2 | None]:
+            stage1 = s1.model_copy(update={"file": resolve(s1.file, s1.variables,
+                                                           f"{at}stage1.file")})
+            if stage2 is not None:
+                stage2 = stage2.model_copy(
+                    update={"file": resolve(stage2.file, stage2.variables, f"{at}stage2.file")}
+                )
+                if stage2.sections is not None:
+                    secs = [
+                        sec.model_copy(update={"file": resolve(
+                            sec.file, sec.variables, f"{at}stage2.sections.{i}.file")})
+                        for i, sec in enumerate(stage2.sections)
+                    ]
+                    stage2 = stage2.model_copy(update={"sections": secs})
+            return stage1, stage2
+
+        if self.actuators is not None:
+            acts = {}
+            for name, a in self.actuators.items():
+                st1, st2 = stages(a.stage1, a.stage2, f"actuators.{name}.")
+                acts[name] = a.model_copy(update={"stage1": st1, "stage2": st2})
+            return self.model_copy(update={"actuators": acts})
+        assert self.stage1 is not None
+        stage1, stage2 = stages(self.stage1, self.stage2, "")
         return self.model_copy(update={"stage1": stage1, "stage2": stage2})
 
 
@@ -212,25 +294,67 @@ def _checked_matrices(
     return mat.matrices(), mat.hold_segments
 
 
-def design(cfg: DiscreteConfig, plants: PlantSet) -> Controller:
-    """Build the controller at the plant set's Ts (nothing to design: coefficients are given)."""
-    Ts = plants.timing.sample_time
-    (A, B, C, D), file_segs = _checked_matrices(cfg.stage1, Ts, "Ts")
+def _actuator_controller(
+    stage1: LinearSection, stage2: Stage2 | None, Ts: float, cfg: DiscreteConfig, key: str,
+    actuator: str = "vcm",
+) -> Controller:
+    """Stage 1 at Ts, then stage 2 at Ts/m, for one actuator (``key``: where it sits)."""
+    (A, B, C, D), file_segs = _checked_matrices(stage1, Ts, "Ts")
     r = C.shape[0]
-    segs = cfg.stage1.hold_segments or (list(file_segs) if file_segs else None)
+    segs = stage1.hold_segments or (list(file_segs) if file_segs else None)
     if segs is None:
         if r != 1:
-            raise ConfigError(f"stage1 has {r} output rows: give hold_segments with {r} entries")
+            raise ConfigError(f"stage1 has {r} output rows: give hold_segments with {r} entries",
+                              key=f"{key}stage1" if key else None)
         hold = HoldSchedule((1.0,))
     else:
         if len(segs) != r:
-            raise ConfigError(f"hold_segments has {len(segs)} entries but C/D have {r} rows")
+            raise ConfigError(f"hold_segments has {len(segs)} entries but C/D have {r} rows",
+                              key=f"{key}stage1.hold_segments" if key else None)
         hold = HoldSchedule(tuple(segs))
-    ctrl = Controller(A, B, C, D, Ts, hold, cfg.name, "discrete", {"description": cfg.description})
-    if cfg.stage2 is not None:
-        m = cfg.stage2.rate_multiple
-        sections = [_checked_matrices(s, Ts / m, "Ts")[0] for s in cfg.stage2.parts()]
+    ctrl = Controller(A, B, C, D, Ts, hold, cfg.name, "discrete", {"description": cfg.description},
+                      (actuator,))
+    if stage2 is not None:
+        m = stage2.multiple(Ts, f"{key}stage2")
+        sections = [_checked_matrices(s, Ts / m, "Ts")[0] for s in stage2.parts()]
         if any(s[2].shape[0] != 1 for s in sections):
-            raise ConfigError("stage2 sections must be single-output")
+            raise ConfigError("stage2 sections must be single-output",
+                              key=f"{key}stage2" if key else None)
         ctrl = ctrl.followed_by(*series_state_space(sections), m)  # type: ignore[arg-type]
     return ctrl
+
+
+def design(cfg: DiscreteConfig, plants: PlantSet) -> Controller:
+    """Build the controller at the plant set's Ts (nothing to design: coefficients are given).
+
+    Raises
+    ------
+    ConfigError
+        Inconsistent matrices, a stage period that does not divide Ts, or actuator names that
+        are not the plant's inputs.
+    """
+    Ts = plants.timing.sample_time
+    if cfg.actuators is None:
+        assert cfg.stage1 is not None
+        return _actuator_controller(cfg.stage1, cfg.stage2, Ts, cfg, "")
+    inputs = plants.inputs
+    names = list(cfg.actuators)
+    missing = [a for a in names if a not in inputs]
+    if missing:
+        raise ConfigError(
+            f"actuator '{missing[0]}' is not an input of plant set '{plants.name}' "
+            f"(its inputs: {', '.join(inputs)})",
+            key=f"actuators.{missing[0]}",
+        )
+    if len(names) != len(inputs):
+        raise ConfigError(
+            f"the controller has {len(names)} output(s) ({', '.join(names)}) but plant set "
+            f"'{plants.name}' has {len(inputs)} input(s) ({', '.join(inputs)}): give one "
+            "output per actuator",
+            key="actuators",
+        )
+    parts = [
+        _actuator_controller(a.stage1, a.stage2, Ts, cfg, f"actuators.{name}.", name)
+        for name, a in cfg.actuators.items()
+    ]
+    return Controller.stack(parts, names, cfg.name, "discrete", {"description": cfg.description})

@@ -1,0 +1,17 @@
+"""Benchmark problems beyond the NSS track-following benchmark, each as data plus rules.
+
+A problem supplies its plant sets, its disturbance set, its evaluation window and figures and its
+report section; the plant, controller, lifted loop and engine are the shared ones
+(:mod:`hddbench.plants`, :mod:`hddbench.controllers.base`, :mod:`hddbench.loop`,
+:mod:`hddbench.simulate`).  ``PlantSet.problem`` names the problem a plant set belongs to.
+
+- :mod:`hddbench.problems.ieej_ds`: the IEEJ dual-stage (VCM + PZT) benchmark as its public
+  Python port runs it.
+"""
+
+from __future__ import annotations
+
+__all__ = ["PROBLEMS"]
+
+#: problem name -> module implementing it (imported on demand).
+PROBLEMS = {"ieej-ds": "hddbench.problems.ieej_ds"}

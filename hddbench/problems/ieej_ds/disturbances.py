@@ -1,0 +1,312 @@
+"""The IEEJ disturbance set on the fast step Tsc = Ts/20 (IEEJ_DUAL_STAGE.md section 5).
+
+- **rotational vibration** ``df`` (section 5.2): ``D_f(s)`` driven by ``u_1``, added to the VCM
+  input over each fast step;
+- **fan-induced vibration** ``dp`` (section 5.3): 13 second-order filters ``D_p,i`` driven by
+  ``u_2..u_14``, added to the head position at every fast step;
+- **repeatable run-out** ``dRRO`` (section 5.4): 420 values per revolution [m], added to the
+  error ``e = dRRO - y`` at the controller samples.
+
+The random inputs ``u_k`` are uniform on [-0.5, 0.5), one per fast step, unscaled (section 5.1).
+Two modes:
+
+- ``port``: the port's legacy recipe ``np.random.seed(k); np.random.rand(N, 1) - 0.5``
+  (``RandomState(k)``, k = 1..14), so a run replays the port bit for bit; one seed only;
+- ``seeded``: the project's own streams ``default_rng([stream, seed])`` (stream 101 for
+  ``u_1``, 102..114 for ``u_2..u_14``), any number of seeds (the default for new studies).
+
+The port's quirks are named options whose ``port``-mode default is the port's behaviour
+(section 11): ``rv_feedthrough`` (the port drops ``D_f``'s feedthrough 3e-10, so ``df[n] =
+C_f x_f[n]``) and ``evaluation_window`` (``port``: the off-by-one window of 1,007,999 samples,
+``exact``: 120 whole revolutions from t = 0.1 s).  The PZT normalisation is the plant set's
+(``ieej-ds`` or ``ieej-ds-exact-dc``).  This module never sees a controller.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
+from importlib.resources import files
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import Field
+from scipy.signal import cont2discrete, lfilter, tf2ss
+
+from ...config import SourceConfig, StrictModel
+from ...errors import ConfigError
+from .plants import FAST_STEPS, IEEJ_TIMING
+
+__all__ = [
+    "RRO_SCALE_M",
+    "FAN_MODES",
+    "RroSource",
+    "IeejDisturbanceConfig",
+    "IeejDisturbances",
+    "random_inputs",
+    "rv_filter",
+    "fan_filters",
+    "rro_values",
+    "generate",
+    "resolve_files",
+    "IEEJ_SOURCES",
+]
+
+#: dRRO [m] per unit of ``rro.csv`` (section 5.4).
+RRO_SCALE_M = 0.5e-10
+#: Fan filters (a_i, f_i [Hz], zeta_i), section 5.3.
+FAN_MODES = tuple(zip(
+    (0.6, 0.3, 1, 0.5, 0.3, 1, 1, 0.5, 2, 15, 10, 1.5, 2.5),
+    (2200, 2937, 3300, 3545, 3980, 4220, 4380, 5072, 5370, 5850, 6660, 7670, 9200),
+    (0.008, 0.005, 0.005, 0.005, 0.002, 0.01, 0.008, 0.002, 0.003, 0.04, 0.008, 0.003, 0.07),
+    strict=True,
+))
+IEEJ_SOURCES = ("rotational_vibration", "fan", "rro")
+_STREAM_BASE = 100
+
+
+class RroSource(SourceConfig):
+    """RRO: enable, scale, and optionally another one-revolution file (one value a sector)."""
+
+    file: str | None = Field(None, description="CSV of one value per sector (x 0.5e-10 m)")
+
+
+class IeejDisturbanceConfig(StrictModel):
+    """``configs/disturbances/ieej-ds.yaml`` (module docstring)."""
+
+    name: Literal["ieej-ds"] = "ieej-ds"
+    description: str = ""
+    mode: Literal["port", "seeded"] = "port"
+    rotational_vibration: SourceConfig = SourceConfig()
+    fan: SourceConfig = SourceConfig()
+    rro: RroSource = RroSource()
+    rv_feedthrough: bool | None = Field(
+        None, description="keep D_f's feedthrough 3e-10 (default: false in port mode)"
+    )
+    evaluation_window: Literal["port", "exact"] | None = Field(
+        None, description="port: the port's off-by-one window; exact: 120 revolutions"
+    )
+    transient_s: float = Field(0.1, ge=0.0, description="evaluation starts after this [s]")
+
+    @property
+    def feedthrough(self) -> bool:
+        """Whether ``df`` keeps ``D_f``'s feedthrough (mode default when unset)."""
+        return self.rv_feedthrough if self.rv_feedthrough is not None else self.mode != "port"
+
+    @property
+    def window(self) -> str:
+        """The evaluation window rule (mode default when unset)."""
+        if self.evaluation_window is not None:
+            return self.evaluation_window
+        return "port" if self.mode == "port" else "exact"
+
+
+def resolve_files(cfg: IeejDisturbanceConfig, base: Path) -> IeejDisturbanceConfig:
+    """``cfg`` with a relative ``rro.file`` made relative to ``base`` (the file naming it)."""
+    if cfg.rro.file is None or Path(cfg.rro.file).is_absolute():
+        return cfg
+    rro = cfg.rro.model_copy(update={"file": str((base / cfg.rro.file).resolve())})
+    return cfg.model_copy(update={"rro": rro})
+
+
+def fast_step() -> float:
+    """Tsc = Ts / 20 [s], as the port forms it (``Ts = 1 / (rpm / 60 * sectors)``)."""
+    Ts = 1.0 / (IEEJ_TIMING.rpm / 60.0 * IEEJ_TIMING.sectors)
+    return Ts / FAST_STEPS
+
+
+def random_inputs(mode: str, n_fast: int, seed: int = 0) -> NDArray[np.float64]:
+    """The 14 sequences ``u_1..u_14`` (14, n_fast), uniform on [-0.5, 0.5) (section 5.1)."""
+    out = np.empty((14, n_fast))
+    for k in range(1, 15):
+        if mode == "port":
+            out[k - 1] = np.random.RandomState(k).random_sample(n_fast) - 0.5
+        else:
+            out[k - 1] = np.random.default_rng([_STREAM_BASE + k, int(seed)]).random(n_fast) - 0.5
+    return out
+
+
+def _zoh(A: NDArray, B: NDArray, C: NDArray, D: NDArray, h: float) -> tuple[NDArray, ...]:
+    Ad, Bd, Cd, Dd, _ = cont2discrete((A, B, C, D), h, method="zoh")
+    return Ad, Bd, Cd, Dd
+
+
+def rv_filter() -> tuple[NDArray, NDArray, NDArray, float]:
+    """``(Phi_f, Gamma_f, C_f, D_f)`` of the RV filter at Tsc (section 5.2, tf2ss realisation)."""
+    tau = 2 * math.pi
+    num = 3e-10 * np.polymul([1.0, tau * 50], [1.0, 2 * 20 * (tau * 2000), (tau * 2000) ** 2])
+    den = np.polymul([1.0, tau * 3], [1.0, 2 * 0.1 * (tau * 250), (tau * 250) ** 2])
+    A, B, C, D = tf2ss(num, den)
+    Ad, Bd, Cd, Dd = _zoh(A, B, C, D, fast_step())
+    return Ad, Bd, Cd, float(Dd[0, 0])
+
+
+def fan_filters() -> list[tuple[NDArray, NDArray, NDArray]]:
+    """``(Phi_i, Gamma_i, C_i)`` of the 13 fan filters at Tsc, each discretised on its own."""
+    out = []
+    for a, f, z in FAN_MODES:
+        c1 = 2 * z * f * 2 * math.pi
+        c0 = (f * 2 * math.pi) ** 2
+        A = np.array([[-c1, -c0], [1.0, 0.0]])
+        B = np.array([[1.0], [0.0]])
+        C = np.array([[0.0, float(a)]])
+        Ad, Bd, Cd, _ = _zoh(A, B, C, np.zeros((1, 1)), fast_step())
+        out.append((Ad, Bd, Cd))
+    return out
+
+
+def state_filter(Phi: NDArray, Gamma: NDArray, C: NDArray, u: NDArray) -> NDArray[np.float64]:
+    """``y[n] = C x[n]``, ``x[n+1] = Phi x[n] + Gamma u[n]``, ``x[0] = 0``, over the last axis.
+
+    In the eigenbasis of Phi (distinct eigenvalues inside the unit circle): one first-order
+    complex recursion per mode (``lfilter``), exact up to round-off.
+    """
+    lam, V = np.linalg.eig(Phi)
+    b = np.linalg.solve(V, Gamma[:, 0].astype(complex))
+    c = (C[0] @ V).astype(complex)
+    y = np.zeros(u.shape, dtype=complex)
+    for i in range(lam.size):
+        # z_i[n] = lam z_i[n-1] + b_i u[n-1]: the numerator [0, b] delays by one step
+        y += c[i] * lfilter([0.0, b[i]], [1.0, -lam[i]], u.astype(complex), axis=-1)
+    return np.ascontiguousarray(y.real)
+
+
+@cache
+def _default_rro() -> tuple[float, ...]:
+    text = files("hddbench").joinpath("data/ieej_ds/rro.csv").read_text()
+    return tuple(float(v) for v in text.splitlines() if v.strip() and not v.startswith("#"))
+
+
+def rro_values(file: str | None, sectors: int, source: str | None = None) -> NDArray[np.float64]:
+    """dRRO of one revolution [m]: ``rro.csv`` (or ``file``) times 0.5e-10.
+
+    Raises
+    ------
+    ConfigError
+        The file is missing, not numbers, or has another number of values than sectors.
+    """
+    if file is None:
+        vals = np.asarray(_default_rro())
+        where = "the benchmark's rro.csv"
+    else:
+        path = Path(file)
+        try:
+            lines = path.read_text().splitlines()
+            vals = np.asarray([float(v) for v in lines if v.strip() and not v.startswith("#")])
+        except FileNotFoundError:
+            raise ConfigError(f"RRO file '{file}' not found", source, "rro.file") from None
+        except (OSError, ValueError) as exc:
+            raise ConfigError(f"RRO file '{file}' is not one number a line ({exc})", source,
+                              "rro.file") from None
+        where = f"RRO file '{file}'"
+    if vals.size != sectors:
+        raise ConfigError(
+            f"{where} has {vals.size} values but the drive has {sectors} sectors (one value per "
+            "sector is needed)", source, "rro.file",
+        )
+    return vals * RRO_SCALE_M
+
+
+@dataclass(frozen=True)
+class IeejDisturbances:
+    """The IEEJ disturbances of S seeds on the fast grid.
+
+    Attributes
+    ----------
+    df : ndarray (S, n_fast)
+        Rotational vibration at the VCM input [VCM input unit], one value per fast step.
+    dp : ndarray (S, n_fast)
+        Fan-induced vibration at the head [m], one value per fast step.
+    rro : ndarray (sectors,)
+        dRRO of one revolution [m]; controller sample k uses entry ``k mod sectors``.
+    seeds : tuple of int
+    mode : str
+    """
+
+    df: NDArray[np.float64]
+    dp: NDArray[np.float64]
+    rro: NDArray[np.float64]
+    seeds: tuple[int, ...]
+    mode: str
+
+    @property
+    def n_seeds(self) -> int:
+        """S."""
+        return int(self.df.shape[0])
+
+    def loop_inputs(self, n_periods: int) -> NDArray[np.float64]:
+        """``w = [sensor, r, torque_1..20, dg_1..20]`` (S, N, 42) of the lifted loop.
+
+        The sensor channel is ``-dRRO`` (``PES = y + s = -e``), ``r = 0``, the torque channels
+        are ``df`` of the period's 20 fast steps, the grid channels ``dp`` (loop.py).
+        """
+        S, g = self.n_seeds, FAST_STEPS
+        need = n_periods * g
+        if self.df.shape[1] < need:
+            raise ValueError(f"{self.df.shape[1]} fast steps drawn, {need} needed")
+        w = np.zeros((S, n_periods, 2 + 2 * g))
+        w[:, :, 0] = -np.resize(self.rro, n_periods)[None, :]
+        w[:, :, 2 : 2 + g] = self.df[:, :need].reshape(S, n_periods, g)
+        w[:, :, 2 + g :] = self.dp[:, :need].reshape(S, n_periods, g)
+        return w
+
+    def only(self, source: str) -> IeejDisturbances:
+        """A copy with every source but ``source`` (:data:`IEEJ_SOURCES`) set to zero."""
+        keep = {
+            "df": self.df if source == "rotational_vibration" else np.zeros_like(self.df),
+            "dp": self.dp if source == "fan" else np.zeros_like(self.dp),
+            "rro": self.rro if source == "rro" else np.zeros_like(self.rro),
+        }
+        return IeejDisturbances(keep["df"], keep["dp"], keep["rro"], self.seeds, self.mode)
+
+
+def generate(
+    cfg: IeejDisturbanceConfig, n_fast: int, seeds: Sequence[int], source: str | None = None
+) -> IeejDisturbances:
+    """Draw the sources for each seed (module docstring).
+
+    Parameters
+    ----------
+    cfg : IeejDisturbanceConfig
+    n_fast : int
+        Fast steps to draw (each sequence is the first ``n_fast`` of its stream).
+    seeds : sequence of int
+        Run seeds (``port`` mode: exactly one; its value does not matter, the legacy seeds are
+        1..14).
+    source : str, optional
+        The config file, for error messages.
+
+    Raises
+    ------
+    ConfigError
+        More than one seed in ``port`` mode; a bad RRO file.
+    """
+    seeds = tuple(int(s) for s in seeds)
+    if cfg.mode == "port" and len(seeds) != 1:
+        raise ConfigError(
+            f"port mode replays the port's one legacy-seed recipe: use seeds: 1 (got {len(seeds)})"
+            " or mode: seeded for several seeds", source, "mode",
+        )
+    rro = rro_values(cfg.rro.file, IEEJ_TIMING.sectors, source)  # a bad file fails first
+    rro = rro * (cfg.rro.scale if cfg.rro.enabled else 0.0)
+    Pf, Gf, Cf, Df = rv_filter()
+    fans = fan_filters()
+    df = np.zeros((len(seeds), n_fast))
+    dp = np.zeros((len(seeds), n_fast))
+    for i, s in enumerate(seeds):
+        u = random_inputs(cfg.mode, n_fast, s)
+        if cfg.rotational_vibration.enabled and cfg.rotational_vibration.scale:
+            d = state_filter(Pf, Gf, Cf, u[0])
+            if cfg.feedthrough:
+                d = d + Df * u[0]
+            df[i] = d * cfg.rotational_vibration.scale
+        if cfg.fan.enabled and cfg.fan.scale:
+            acc = np.zeros(n_fast)
+            for j, (Pi, Gi, Ci) in enumerate(fans):
+                acc += state_filter(Pi, Gi, Ci, u[1 + j])
+            dp[i] = acc * cfg.fan.scale
+    return IeejDisturbances(df, dp, rro, seeds, cfg.mode)

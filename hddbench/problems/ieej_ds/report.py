@@ -1,0 +1,241 @@
+"""The report of an IEEJ dual-stage run: figures and ``report.md`` from the stored files only.
+
+Reads ``run.json`` (or the provenance of a run being written), ``config.yaml``,
+``metrics.json``, ``design.json`` and ``analysis.npz`` / ``analysis.json``; never simulates.
+Figures: the yc and ycp spectra of every case and the df, dp spectra (IEEJ_DUAL_STAGE.md
+section 8's plain FFT), the per-case figures against the source's figure values, the first
+revolution of yc and ycp, the open loop of each path and of the sum, S and T.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .analysis import IeejAnalysis
+
+__all__ = ["IEEJ_REPORT_FILES", "write_ieej_report"]
+
+IEEJ_REPORT_FILES = (
+    "report.md", "yc_spectrum.png", "ycp_spectrum.png", "disturbance_spectrum.png",
+    "cases.png", "time_first_revolution.png", "bode_paths.png", "bode_open_loop.png",
+    "sensitivity.png",
+)
+_FIGURE_HEADS = (
+    ("yc_3sigma", "3σ(yc)"), ("ycp_max_abs", "max|ycp|"), ("e_nrpe_3sigma", "NRPE 3σ(e)"),
+    ("e_rpe_pp", "RPEpp(e)"), ("e_3sigma", "3σ(e)"),
+)
+_LOOP_HEADS = (
+    ("gain_margin_db", "Gm [dB]"), ("phase_margin_deg", "Pm [deg]"), ("crossover_hz", "fc [Hz]"),
+    ("bandwidth_hz", "Bw(S) [Hz]"), ("max_sensitivity_db", "\\|S\\|max [dB]"),
+    ("delay_margin_s", "DM [s]"),
+)
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig: Any, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _plt().close(fig)
+
+
+def _case_style(i: int, nominal: int) -> dict[str, Any]:
+    return {"lw": 1.4 if i == nominal else 0.7, "ls": "--" if i >= 6 else "-"}
+
+
+def _spectrum(path: Path, f: NDArray, curves: NDArray, labels: list[str], nominal: int,
+              title: str, unit: str) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for i, c in enumerate(np.atleast_2d(curves)):
+        ok = np.isfinite(c)  # log bands narrower than the FFT bin spacing are empty
+        ax.semilogx(f[ok], c[ok], label=labels[i] if i < len(labels) else None,
+                    **_case_style(i, nominal))
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(f"20 log10 |FFT| [dB, {unit}]")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    if len(labels) > 1:
+        ax.legend(fontsize=7, ncol=3)
+    _save(fig, path)
+
+
+def _cases_plot(path: Path, metrics: dict[str, Any], source: dict[str, Any]) -> None:
+    plt = _plt()
+    cases = metrics["cases"]
+    x = np.arange(len(cases))
+    ids = [int(c.get("model", i + 1)) for i, c in enumerate(cases)]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, (key, head, ref_key, unit) in zip(axes, (
+        ("yc_3sigma", "3σ(yc)", "three_sigma_yc_pctTW", "%TW"),
+        ("ycp_max_abs", "max|ycp|", "max_abs_ycp_nm", "nm"),
+    ), strict=True):
+        vals = [np.nan if c.get(key) is None else c[key] for c in cases]
+        ax.bar(x, vals, color="tab:blue", label="hddbench")
+        ref = source.get(ref_key)
+        if ref:
+            ax.plot(x, [ref[i - 1] if 0 < i <= len(ref) else np.nan for i in ids], "k_",
+                    ms=18, mew=2, label="source figure (±0.02)")
+        ax.set_xticks(x, [str(i) for i in ids])
+        ax.set_xlabel("case")
+        ax.set_ylabel(f"{head} [{unit}]")
+        finite = [v for v in vals if np.isfinite(v)]
+        if finite:
+            ax.set_ylim(0.9 * min(finite), 1.05 * max(finite))
+        ax.legend(fontsize=8)
+        ax.grid(True, axis="y", alpha=0.3)
+    _save(fig, path)
+
+
+def _time_plot(path: Path, an: IeejAnalysis) -> None:
+    plt = _plt()
+    n = an.trace_yc.shape[1]
+    t = np.arange(n) * an.fast_step * 1e3
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    nom = an.nominal
+    a1.plot(t, an.trace_yc[nom] * 1e9, lw=0.6)
+    a1.set_ylabel("yc [nm]")
+    a1.set_title(f"first revolution of the window, {an.labels[nom]}")
+    a2.plot(t, an.trace_ycp[nom] * 1e9, lw=0.6, color="tab:orange")
+    a2.set_ylabel("ycp (PZT stroke) [nm]")
+    a2.set_xlabel("time in the window [ms]")
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+    _save(fig, path)
+
+
+def _bode_paths(path: Path, an: IeejAnalysis) -> None:
+    plt = _plt()
+    f = an.cases[0].frequency_hz
+    nom = an.nominal
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    curves = [(f"L_{p}", an.path_open_loop[nom, i]) for i, p in enumerate(an.paths)]
+    curves.append(("L (sum)", an.cases[nom].open_loop))
+    for name, L in curves:
+        a1.semilogx(f, 20 * np.log10(np.abs(L)), label=name, lw=1.0)
+        a2.semilogx(f, np.remainder(np.degrees(np.angle(L)), 360.0) - 360.0, lw=1.0)
+    a1.axhline(0.0, color="k", lw=0.6)
+    a1.set_ylabel("gain [dB]")
+    a1.set_title(f"open loop broken at the sampler, each path and the sum, {an.labels[nom]}")
+    a1.legend(fontsize=8)
+    a2.set_ylabel("phase [deg]")
+    a2.set_xlabel("frequency [Hz]")
+    for a in (a1, a2):
+        a.grid(True, which="both", alpha=0.3)
+    _save(fig, path)
+
+
+def _fmt(v: Any, digits: int = 3) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
+    if isinstance(v, float):
+        if v != 0 and (abs(v) < 1e-2 or abs(v) >= 1e5):
+            return f"{v:.3e}"
+        return f"{v:.{digits}f}"
+    return str(v)
+
+
+def _table(head: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _markdown(run: dict[str, Any], config: dict[str, Any], metrics: dict[str, Any],
+              an: IeejAnalysis, figs: list[tuple[str, str]]) -> str:
+    units = metrics.get("units", {})
+    source = an.window.get("figure_values_in_source", {})
+    ref3, refm = source.get("three_sigma_yc_pctTW"), source.get("max_abs_ycp_nm")
+    dist = config.get("disturbances", {})
+    win = metrics.get("window", {})
+    out = [f"# {config.get('name', 'run')}: IEEJ dual-stage benchmark", ""]
+    if config.get("description"):
+        out += [str(config["description"]), ""]
+    out += [
+        f"- config hash `{run.get('config_hash')}`, git `{run.get('git_commit')}`, "
+        f"finished {run.get('finished', run.get('started'))}",
+        f"- plant set `{config.get('plant')}`, disturbances mode `{dist.get('mode')}`, "
+        f"RV feedthrough `{dist.get('rv_feedthrough')}` (null: mode default), window "
+        f"`{win.get('rule')}` = fast steps [{win.get('fast_start')}, {win.get('fast_stop')}) "
+        f"({win.get('fast_samples')} samples), controller samples [{win.get('k_start')}, "
+        f"{win.get('k_stop')})",
+        "- 3σ(yc) over every fast sample (Ts/20) of the window, population std; max|ycp| of the "
+        "PZT stroke; NRPE 3σ, RPEpp and 3σ of the sampled error e = dRRO - yc(kTs), 420 sectors",
+        "",
+        "## Figures per case",
+        "",
+    ]
+    head = ["case", "stable"] + [f"{h} [{units.get(k, '')}]" for k, h in _FIGURE_HEADS]
+    head += ["source 3σ(yc)", "source max|ycp|"]
+    head = [h.replace("|", "\\|") for h in head]  # a literal bar inside a markdown table
+    rows = []
+    for c in metrics["cases"]:
+        i = int(c.get("model", 0))
+        r3 = ref3[i - 1] if ref3 and 0 < i <= len(ref3) else None
+        rm = refm[i - 1] if refm and 0 < i <= len(refm) else None
+        rows.append([c["label"], _fmt(c["stable"])] + [_fmt(c.get(k)) for k, _ in _FIGURE_HEADS]
+                    + [_fmt(r3, 2), _fmt(rm, 2)])
+    s = metrics["summary"]
+    rows.append(["**mean**", ""] + [_fmt(s["mean"].get(k)) for k, _ in _FIGURE_HEADS] + ["", ""])
+    rows.append(["**worst**", ""] + [_fmt(s["worst"].get(k)) for k, _ in _FIGURE_HEADS]
+                + ["", ""])
+    out += [_table(head, rows), "", "## Loop (sum of both paths, broken at the sampler)", ""]
+    rows = [[c["label"]] + [_fmt(c.get(k)) for k, _ in _LOOP_HEADS] for c in metrics["cases"]]
+    out += [_table(["case"] + [h for _, h in _LOOP_HEADS], rows), "", "## Plots", ""]
+    for name, caption in figs:
+        out += [f"![{caption}]({name})", "", f"*{caption}*", ""]
+    return "\n".join(out)
+
+
+def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
+                      metrics: dict[str, Any]) -> Path:
+    """Figures and ``report.md`` into ``folder`` (module docstring)."""
+    from ... import plots
+
+    folder = Path(folder)
+    an = IeejAnalysis.read(folder)
+    for name in IEEJ_REPORT_FILES:
+        (folder / name).unlink(missing_ok=True)
+    labels, nom = an.labels, an.nominal
+    figs: list[tuple[str, str]] = []
+    _spectrum(folder / "yc_spectrum.png", an.spectrum_hz, an.spectrum_yc, labels, nom,
+              "head position yc over the window (max over log bands)", "m")
+    figs.append(("yc_spectrum.png", "spectrum of yc, every case (plain FFT, section 8)"))
+    _spectrum(folder / "ycp_spectrum.png", an.spectrum_hz, an.spectrum_ycp, labels, nom,
+              "PZT stroke ycp over the window (max over log bands)", "m")
+    figs.append(("ycp_spectrum.png", "spectrum of the PZT stroke ycp, every case"))
+    _spectrum(folder / "disturbance_spectrum.png", an.spectrum_dist_hz,
+              np.vstack([an.spectrum_df, an.spectrum_dp]), ["df (RV, VCM input)", "dp (fan, m)"],
+              -1, "open-loop disturbances over the window", "input unit / m")
+    figs.append(("disturbance_spectrum.png", "rotational vibration df and fan vibration dp"))
+    _cases_plot(folder / "cases.png", metrics, an.window.get("figure_values_in_source", {}))
+    figs.append(("cases.png", "3σ(yc) and max|ycp| per case against the source's figure values"))
+    _time_plot(folder / "time_first_revolution.png", an)
+    figs.append(("time_first_revolution.png", "yc and ycp over the window's first revolution"))
+    _bode_paths(folder / "bode_paths.png", an)
+    figs.append(("bode_paths.png", "open loop of each path and of the sum (nominal case)"))
+    f = an.cases[0].frequency_hz
+    L = np.stack([c.open_loop for c in an.cases])
+    nyq = 0.5 / an.sample_time
+    case_json = {"gain_crossovers_hz": list(an.cases[nom].margins.gain_crossovers_hz),
+                 **an.cases[nom].margins.as_dict()}
+    plots.plot_bode(folder / "bode_open_loop.png", f, L, labels, nom, case_json, nyq)
+    figs.append(("bode_open_loop.png", "open loop (sum of paths), every case"))
+    plots.plot_sensitivity(folder / "sensitivity.png", f, L, labels, nom,
+                           an.cases[nom].position, nyq)
+    figs.append(("sensitivity.png", "S and T at the samples; intersample gain on the fast grid"))
+    (folder / "report.md").write_text(_markdown(run, config, metrics, an, figs))
+    return folder / "report.md"

@@ -1,0 +1,130 @@
+"""One IEEJ dual-stage experiment through the shared loop and engine.
+
+The stages are those of :func:`hddbench.run.run_experiment`: design (coefficients, here) ->
+close each case's lifted loop (:func:`hddbench.loop.close_loop` with the fast grid of 20 points
+per Ts, the fan vibration as the grid output disturbance and the rotational vibration at the
+``vcm`` input) -> the batched engine (:func:`hddbench.simulate.simulate_loops`, window in fast
+steps) -> the figures (:mod:`.evaluation`) -> metrics.json via :func:`hddbench.metrics.summarise`.
+What this module adds is the problem's rules: its inputs, its window, its figures.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ...config import RunConfig
+from ...controllers.base import Controller
+from ...errors import ConfigError
+from ...loop import ClosedLoop, close_loop
+from ...metrics import METRICS, summarise
+from ...results import now_iso
+from ...simulate import simulate_loops
+from .disturbances import IeejDisturbanceConfig, IeejDisturbances, generate
+from .evaluation import IEEJ_FIGURES, Window, evaluation_window, figures
+from .plants import FAST_STEPS
+
+__all__ = ["ieej_loops", "ieej_inputs", "run_ieej", "run_problem"]
+
+
+def ieej_loops(plants: Any, controller: Controller) -> list[ClosedLoop]:
+    """The lifted closed loop of every case on the fast grid (module docstring)."""
+    return [
+        close_loop(p, controller, plants.timing, FAST_STEPS, grid_disturbance=True,
+                   disturbance_input="vcm")
+        for p in plants
+    ]
+
+
+def _disturbance_config(cfg: RunConfig) -> IeejDisturbanceConfig:
+    if not isinstance(cfg.disturbances, IeejDisturbanceConfig):
+        raise ConfigError(
+            f"plant set '{cfg.plants.name}' is the IEEJ dual-stage benchmark: its disturbances "
+            "must be the ieej-ds set (disturbances: ieej-ds or ../disturbances/ieej-ds.yaml)",
+            cfg.source, "disturbances",
+        )
+    return cfg.disturbances
+
+
+def ieej_inputs(cfg: RunConfig) -> tuple[IeejDisturbances, Window]:
+    """The disturbances of a run and its evaluation window.
+
+    Raises
+    ------
+    ConfigError
+        A non-IEEJ disturbance set, too short a run, several seeds in port mode, a bad RRO file.
+    """
+    dcfg = _disturbance_config(cfg)
+    sim = cfg.simulation
+    win = evaluation_window(sim.revolutions, dcfg.window, dcfg.transient_s, cfg.source)
+    seeds = range(sim.seed, sim.seed + sim.seeds)
+    dist = generate(dcfg, win.periods * FAST_STEPS, seeds, cfg.source)
+    return dist, win
+
+
+def run_ieej(
+    cfg: RunConfig,
+    *,
+    controller: Controller | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    keep_control: bool = True,
+    analyse: bool = True,
+) -> Any:
+    """Design (unless given), simulate the 9 cases in one batch, evaluate; a ``RunOutput``.
+
+    With ``analyse`` the head position and PZT stroke are kept for the spectra, and the loop
+    analysis (margins of the sum loop, each path's open loop, S) is added (:mod:`.analysis`).
+    """
+    from ...run import RunOutput, case_info, design_controller
+
+    started = now_iso()
+    t0 = time.perf_counter()
+    plants = cfg.plants
+    ctrl = controller if controller is not None else design_controller(cfg.controller, plants)
+    loops = ieej_loops(plants, ctrl)  # checks actuators and outputs before any drawing
+    dist, win = ieej_inputs(cfg)
+    res = simulate_loops(
+        loops,
+        dist.loop_inputs(win.periods),
+        sample_time=plants.timing.sample_time,
+        window=(win.start, win.stop),
+        skip=win.k_start,
+        keep_control=keep_control,
+        keep_position=analyse,
+        keep_monitor=analyse,
+        engine=cfg.simulation.engine,
+        progress=progress,
+    )
+    assert res.monitor_peak is not None
+    ok = res.stable[:, None, None]
+    per_seed = figures(np.where(ok, res.pes, 0.0), res.position_moments, res.monitor_peak, win)
+    metrics = summarise(per_seed, res.stable, case_info(plants))
+    for entry, radius in zip(metrics["cases"], res.spectral_radius, strict=True):
+        entry["spectral_radius"] = float(radius)
+    metrics["problem"] = "ieej-ds"
+    metrics["figures"] = list(IEEJ_FIGURES)
+    metrics["units"] = {k: METRICS[k].unit for k in IEEJ_FIGURES}
+    metrics["seeds"] = list(dist.seeds)
+    metrics["window"] = {
+        "rule": win.rule, "fast_start": win.start, "fast_stop": win.stop,
+        "fast_samples": win.samples, "k_start": win.k_start, "k_stop": win.k_stop,
+        "mode": dist.mode,
+    }
+    analysis = None
+    if analyse:
+        from .analysis import analyse_ieej
+
+        analysis = analyse_ieej(plants, ctrl, loops, dist, res, win)
+        analysis.update_metrics(metrics)
+    if not keep_control:
+        res.control = None
+    return RunOutput(
+        cfg, ctrl, loops, res, metrics, per_seed, started, time.perf_counter() - t0, analysis
+    )
+
+
+#: The entry point hddbench.run.run_experiment calls for this problem.
+run_problem = run_ieej

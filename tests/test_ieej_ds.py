@@ -1,0 +1,328 @@
+"""The IEEJ dual-stage benchmark against its specification (IEEJ_DUAL_STAGE.md).
+
+- plant normalisation, random recipe and filters against the numbers the spec prints;
+- in ``port`` mode, yc and ycp of hddbench's lifted loop equal a per-sample loop written here
+  from the spec's section 6 (each block discretised on its own at Tsc, the port's update order)
+  to 1e-9 relative;
+- the per-case 3 sigma(yc) and max|ycp| of the 9 cases over the full window match the source's
+  figure values (section 8, +-0.02);
+- the dual-stage loop with the PZT path switched off equals the single-actuator VCM loop;
+- bad input (an actuator the plant lacks, a wrong number of outputs, a stage period that does
+  not divide Ts, an RRO file of the wrong length): one line, exit code 2.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy.signal import cont2discrete, tf2ss
+from typer.testing import CliRunner
+
+from hddbench.analysis import path_only
+from hddbench.cli import app
+from hddbench.config import load_controller_file, load_experiment
+from hddbench.loop import close_loop
+from hddbench.plants import Plant, load_plant_set
+from hddbench.problems.ieej_ds.disturbances import (
+    IeejDisturbanceConfig,
+    generate,
+    random_inputs,
+    rv_filter,
+)
+from hddbench.problems.ieej_ds.evaluation import evaluation_window
+from hddbench.problems.ieej_ds.run import ieej_loops, run_ieej
+from hddbench.run import design_controller
+from hddbench.simulate import simulate_loops
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO / "hddbench" / "data" / "ieej_ds"
+EXAMPLE = REPO / "configs" / "experiments" / "ieej-ds-example.yaml"
+CONTROLLER = REPO / "configs" / "controllers" / "ieej-ds-example.yaml"
+SOURCE_3SIGMA = (13.51, 13.17, 14.08, 13.17, 12.80, 13.66, 13.88, 13.58, 14.55)
+SOURCE_YCP_NM = (14.33, 13.70, 14.30, 14.57, 13.76, 14.42, 14.14, 13.62, 14.12)
+TP = 5.2697e-8
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def plants():
+    return load_plant_set("ieej-ds")
+
+
+@pytest.fixture(scope="module")
+def controller():
+    return design_controller(load_controller_file(CONTROLLER))
+
+
+# ------------------------------------------------------------------------ data and recipes
+def test_pzt_normalisation_is_the_ports(plants):
+    cases = yaml.safe_load((DATA / "cases.yaml").read_text())["cases"]
+    rt = plants[1]
+    # section 2.3: the first entry of each PZT mode's block of B is fl(1/N_T)
+    assert rt.B[32, 1] == 2.6239020800174572e10
+    for p, c in zip(plants, cases):
+        pzt = Plant(p.A[32:, 32:], p.B[32:, 1:], p.C[:, 32:], 0.0)
+        dc = float(-(pzt.C @ np.linalg.solve(pzt.A, pzt.B))[0, 0])
+        assert dc == pytest.approx(c["pzt"]["dc_gain_effective"], rel=1e-11)
+    exact = load_plant_set("ieej-ds-exact-dc")[0]
+    dc = float(-(exact.C[:, 32:] @ np.linalg.solve(exact.A[32:, 32:], exact.B[32:, 1:]))[0, 0])
+    assert dc == pytest.approx(1.0, rel=1e-11)
+
+
+def test_random_inputs_follow_the_legacy_recipe():
+    n = 1_108_801
+    u = random_inputs("port", n)
+    np.testing.assert_array_equal(
+        u[0, :4], [-0.082977995297426, 0.2203244934421581, -0.4998856251826551,
+                   -0.19766742736816023])
+    assert hashlib.sha256(u[0].reshape(n, 1).tobytes()).hexdigest() == (
+        "2b6f33180061c7cb97684a1f4d9e98e58ce6d6ff9b0ef94a03189ffd191df0fb")
+    assert hashlib.sha256(u[13].reshape(n, 1).tobytes()).hexdigest() == (
+        "164050b5e226166e5ee6f0fd456ec818f206d24dc648c21cf09622c1582e6145")
+    seeded = random_inputs("seeded", 1000, 3)
+    assert not np.array_equal(seeded[0], u[0, :1000])
+    assert seeded.min() >= -0.5 and seeded.max() < 0.5
+
+
+def test_rv_filter_and_open_loop_disturbances_match_the_spec():
+    A, B, C, D = rv_filter()
+    assert D == 3e-10
+    # section 9 sanity values over the port's window
+    win = evaluation_window(132, "port", 0.1)
+    d = generate(IeejDisturbanceConfig(), win.n_fast, [0])
+    sl = slice(win.start, win.stop)
+    assert d.df[0, sl].std() == pytest.approx(1.95e-9, rel=0.01)
+    assert d.dp[0, sl].std() == pytest.approx(2.88e-9, rel=0.01)
+    assert np.abs(d.dp[0, sl]).max() == pytest.approx(1.26e-8, rel=0.01)
+    assert d.rro.std() == pytest.approx(5.11e-10, rel=0.01)
+    assert (win.start, win.samples, win.k_start, win.k_stop) == (100802, 1007999, 5041, 55441)
+    exact = evaluation_window(132, "exact", 0.1)
+    assert (exact.start, exact.samples) == (100800, 1008000)
+
+
+# ------------------------------------------------------------------------ per-sample loop
+def _modes(f_hz, kappa, zeta, gain, aw, az):
+    """Section 2.1 realisation, written out again here."""
+    n = len(f_hz)
+    A = np.zeros((2 * n, 2 * n))
+    B = np.zeros((2 * n, 1))
+    C = np.zeros((1, 2 * n))
+    for i, (f, k, z) in enumerate(zip(f_hz, kappa, zeta)):
+        w = (f * 2) * math.pi
+        A[2 * i, 2 * i] = -(2 * z * az * w * aw)
+        A[2 * i, 2 * i + 1] = -((w * aw) ** 2)
+        A[2 * i + 1, 2 * i] = 1.0
+        B[2 * i, 0] = 1.0
+        C[0, 2 * i + 1] = k * gain
+    return A, B, C
+
+
+def _zoh(A, B, C, h):
+    Ad, Bd, Cd, _, _ = cont2discrete((A, B, C, np.zeros((1, 1))), h, method="zoh")
+    return Ad, Bd, Cd
+
+
+def _per_sample_loop(case_index: int, n_fast: int):
+    """Section 6 of the spec, one fast step at a time (independent of hddbench's loop)."""
+    data = yaml.safe_load((DATA / "cases.yaml").read_text())
+    ctrl = yaml.safe_load((DATA / "example_controller.yaml").read_text())
+    rro = np.array([float(v) for v in (DATA / "rro.csv").read_text().splitlines()
+                    if v.strip() and not v.startswith("#")]) * 0.5e-10
+    case = data["cases"][case_index]
+    nom = data["plant_nominal"]
+    Ts = 1.0 / (7200 / 60 * 420)
+    Tsc = Ts / 20
+    v, p = case["vcm"], case["pzt"]
+    Av, Bv, Cv = _modes(nom["vcm"]["f_hz"], nom["vcm"]["kappa"], nom["vcm"]["zeta"],
+                        nom["vcm"]["Kp"], v["omega_factor"], v["zeta_factor"])
+    Ap, Bp, Cp = _modes(nom["pzt"]["f_hz"], nom["pzt"]["kappa"], nom["pzt"]["zeta"], 1.0,
+                        p["omega_factor"], p["zeta_factor"])
+    Bp = Bp / p["dc_normaliser"]
+    Cp = Cp * p["gain_factor"]
+    Pv, Gv, Cv = _zoh(Av, Bv, Cv, Tsc)
+    Pp, Gp, Cp = _zoh(Ap, Bp, Cp, Tsc)
+    tau = 2 * math.pi
+    num = np.convolve([3e-10, 3e-10 * tau * 50],
+                      [1.0, 2 * 20 * (tau * 2000), (tau * 2000) ** 2])
+    den = np.convolve([1.0, tau * 3], [1.0, 2 * 0.1 * (tau * 250), (tau * 250) ** 2])
+    Pf, Gf, Cf = _zoh(*tf2ss(num, den)[:3], Tsc)
+    fans = []
+    for a, f, z in zip((0.6, 0.3, 1, 0.5, 0.3, 1, 1, 0.5, 2, 15, 10, 1.5, 2.5),
+                       (2200, 2937, 3300, 3545, 3980, 4220, 4380, 5072, 5370, 5850, 6660,
+                        7670, 9200),
+                       (0.008, 0.005, 0.005, 0.005, 0.002, 0.01, 0.008, 0.002, 0.003, 0.04,
+                        0.008, 0.003, 0.07)):
+        A = np.array([[-2 * z * f * 2 * math.pi, -((f * 2 * math.pi) ** 2)], [1.0, 0.0]])
+        fans.append(_zoh(A, np.array([[1.0], [0.0]]), np.array([[0.0, a]]), Tsc))
+    u = [np.random.RandomState(k).rand(n_fast, 1)[:, 0] - 0.5 for k in range(1, 15)]
+    blocks = {}
+    for name in ("Cd_vcm", "Cd_pzt", "Fm_vcm", "Fm_pzt"):
+        b = ctrl[name]
+        blocks[name] = [np.array(b[k], float) for k in "ABCD"]
+    x = {name: np.zeros(blocks[name][0].shape[0]) for name in blocks}
+    xv, xp, xf = np.zeros(Pv.shape[0]), np.zeros(Pp.shape[0]), np.zeros(3)
+    xfan = [np.zeros(2) for _ in fans]
+    ud = {"vcm": 0.0, "pzt": 0.0}
+    uc = {"vcm": 0.0, "pzt": 0.0}
+    yc = np.zeros(n_fast)
+    ycp = np.zeros(n_fast)
+    for n in range(n_fast):
+        y_v = float(Cv[0] @ xv)
+        y_p = float(Cp[0] @ xp)
+        dp = sum(float(Cf_i[0] @ xi) for (_, _, Cf_i), xi in zip(fans, xfan))
+        yc_n = y_v + y_p + dp
+        if n % 20 == 0:
+            e = rro[(n // 20) % 420] - yc_n
+            for act in ("vcm", "pzt"):
+                A, B, C, D = blocks[f"Cd_{act}"]
+                ud[act] = float(C[0] @ x[f"Cd_{act}"] + D[0, 0] * e)
+                x[f"Cd_{act}"] = A @ x[f"Cd_{act}"] + B[:, 0] * e
+        if n % 10 == 0:
+            for act in ("vcm", "pzt"):
+                A, B, C, D = blocks[f"Fm_{act}"]
+                uc[act] = float(C[0] @ x[f"Fm_{act}"] + D[0, 0] * ud[act])
+                x[f"Fm_{act}"] = A @ x[f"Fm_{act}"] + B[:, 0] * ud[act]
+        df = float(Cf[0] @ xf)
+        xf = Pf @ xf + Gf[:, 0] * u[0][n]
+        xv = Pv @ xv + Gv[:, 0] * (uc["vcm"] + df)
+        xp = Pp @ xp + Gp[:, 0] * uc["pzt"]
+        for i, (Pi, Gi, _) in enumerate(fans):
+            xfan[i] = Pi @ xfan[i] + Gi[:, 0] * u[1 + i][n]
+        yc[n], ycp[n] = yc_n, y_p
+    return yc, ycp
+
+
+@pytest.mark.parametrize("case_index", [1, 8])
+def test_port_mode_equals_per_sample_loop(plants, controller, case_index):
+    periods = 600  # 12,000 fast steps: through the transient into the regulated loop
+    n_fast = periods * 20
+    yc_ref, ycp_ref = _per_sample_loop(case_index, n_fast)
+    dist = generate(IeejDisturbanceConfig(), n_fast, [0])
+    lp = ieej_loops(plants.select([case_index]), controller)
+    res = simulate_loops(lp, dist.loop_inputs(periods), sample_time=plants.timing.sample_time,
+                         keep_position=True, keep_monitor=True)
+    yc = res.position[0, 0].reshape(-1)
+    ycp = res.monitor[0, 0, :, 0].reshape(-1)
+    scale = np.max(np.abs(yc_ref))
+    assert np.max(np.abs(yc[::20] - yc_ref[::20])) <= 1e-9 * scale  # the sampler instants
+    assert np.max(np.abs(yc - yc_ref)) <= 1e-9 * scale  # every fast step
+    assert np.max(np.abs(ycp - ycp_ref)) <= 1e-9 * np.max(np.abs(ycp_ref))
+
+
+# ------------------------------------------------------------------------ the figures
+def test_figures_of_the_nine_cases_match_the_source(capsys):
+    cfg = load_experiment(EXAMPLE)
+    out = run_ieej(cfg, keep_control=False, analyse=False)
+    cases = out.metrics["cases"]
+    lines = ["case  3sigma(yc) [%TW]  source   max|ycp| [nm]  source"]
+    for c, s3, sm in zip(cases, SOURCE_3SIGMA, SOURCE_YCP_NM):
+        lines.append(f"{c['label']:<11} {c['yc_3sigma']:8.3f}  {s3:6.2f}   "
+                     f"{c['ycp_max_abs']:8.3f}  {sm:6.2f}")
+    with capsys.disabled():
+        print("\n" + "\n".join(lines))
+    for c, s3, sm in zip(cases, SOURCE_3SIGMA, SOURCE_YCP_NM):
+        assert c["stable"]
+        assert abs(c["yc_3sigma"] - s3) <= 0.02, c["label"]
+        assert abs(c["ycp_max_abs"] - sm) <= 0.02, c["label"]
+    assert out.metrics["window"]["fast_samples"] == 1_007_999
+
+
+# ------------------------------------------------------------------------ generality
+def test_pzt_path_off_equals_the_vcm_loop_alone(plants, controller):
+    periods = 400
+    dist = generate(IeejDisturbanceConfig(), periods * 20, [0])
+    w = dist.loop_inputs(periods)
+    p = plants[0]
+    vcm = Plant(p.A[:32, :32], p.B[:32, :1], p.C[:, :32], 0.0, label="vcm alone")
+
+    def scaled(c):  # the VCM path alone needs a lower gain to be stable (0.3: radius 0.992)
+        return dataclasses.replace(c, C=0.3 * c.C, D=0.3 * c.D)
+
+    dual_ctrl = scaled(path_only(controller, "vcm"))
+    dual = close_loop(p, dual_ctrl, plants.timing, 20, grid_disturbance=True)
+    single = close_loop(vcm, scaled(controller.part("vcm")), plants.timing, 20,
+                        grid_disturbance=True)
+    assert dual.stable and single.stable
+    r2 = simulate_loops([dual], w, sample_time=plants.timing.sample_time, keep_position=True,
+                        keep_monitor=True)
+    r1 = simulate_loops([single], w, sample_time=plants.timing.sample_time, keep_position=True)
+    scale = np.max(np.abs(r1.position))
+    assert np.max(np.abs(r2.position - r1.position)) <= 1e-9 * scale
+    assert np.max(np.abs(r2.pes - r1.pes)) <= 1e-9 * np.max(np.abs(r1.pes))
+    assert np.max(np.abs(r2.monitor)) == 0.0
+
+
+def test_seeded_mode_draws_other_streams_and_port_mode_one_seed(tmp_path):
+    cfg = load_experiment(EXAMPLE)
+    seeded = IeejDisturbanceConfig(mode="seeded")
+    assert seeded.feedthrough and seeded.window == "exact"
+    port = IeejDisturbanceConfig()
+    assert not port.feedthrough and port.window == "port"
+    a = generate(seeded, 2000, [0, 1])
+    assert a.df.shape == (2, 2000) and not np.array_equal(a.df[0], a.df[1])
+    from hddbench.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="port mode replays"):
+        generate(port, 2000, [0, 1])
+    assert cfg.simulation.revolutions == 132
+
+
+# ------------------------------------------------------------------------ bad input
+def _write(tmp_path: Path, name: str, text: str) -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _controller_text(drop_pzt: bool = False, rename: str | None = None,
+                     fm_period: float | None = None) -> str:
+    data = yaml.safe_load(CONTROLLER.read_text())
+    acts = data["actuators"]
+    if drop_pzt:
+        acts.pop("pzt")
+    if rename:
+        acts[rename] = acts.pop("pzt")
+    if fm_period is not None:
+        stage2 = acts["pzt"]["stage2"]
+        stage2.pop("rate_multiple")
+        stage2["sample_time"] = fm_period
+    return yaml.safe_dump(data)
+
+
+@pytest.mark.parametrize("case", ["actuator", "outputs", "nss-controller", "fm-rate", "rro"])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, case):
+    ctrl = "../../configs/controllers/ieej-ds-example.yaml"
+    dist = "ieej-ds"
+    expected = ""
+    if case == "actuator":
+        _write(tmp_path, "c.yaml", _controller_text(rename="pzx"))
+        ctrl, expected = "c.yaml", "actuator 'pzx' is not an input of plant set 'ieej-ds'"
+    elif case == "outputs":
+        _write(tmp_path, "c.yaml", _controller_text(drop_pzt=True))
+        ctrl, expected = "c.yaml", "1 output(s) (vcm) but plant set 'ieej-ds' has 2 input(s)"
+    elif case == "nss-controller":
+        ctrl, expected = str(REPO / "configs/controllers/nss-demo-pid-notch.yaml"), "2 input(s)"
+    elif case == "fm-rate":
+        _write(tmp_path, "c.yaml", _controller_text(fm_period=7.0e-6))
+        ctrl, expected = "c.yaml", "does not divide Ts"
+    else:
+        _write(tmp_path, "rro.csv", "\n".join(["1.0"] * 419) + "\n")
+        _write(tmp_path, "d.yaml", "name: ieej-ds\nrro: {file: rro.csv}\n")
+        dist, expected = "d.yaml", "has 419 values but the drive has 420 sectors"
+    if not Path(ctrl).is_absolute() and ctrl.startswith(".."):
+        ctrl = str(CONTROLLER)
+    exp = _write(tmp_path, "e.yaml", f"name: bad\nplant: ieej-ds\ndisturbances: {dist}\n"
+                 f"controller: {ctrl}\nsimulation: {{revolutions: 14}}\n")
+    res = runner.invoke(app, ["simulate", str(exp), "--out", str(tmp_path / "run"),
+                              "--no-report"])
+    assert res.exit_code == 2, res.output
+    text = res.output.strip()
+    assert "Traceback" not in text and len(text.splitlines()) == 1, text
+    assert expected in text, text
+    assert not (tmp_path / "run").exists()
