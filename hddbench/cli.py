@@ -165,6 +165,14 @@ def design(
     force: bool = typer.Option(False, "--force", help="replace an existing folder"),
 ) -> None:
     """Design a controller; print its summary; write design.json and controller.mat."""
+    from .seek.config import is_seek_experiment
+
+    if is_seek_experiment(config):  # task: seek: its feedforward inputs and feedback
+        from .seek.command import design_seek_command
+
+        design_seek_command(config, out=out, force=force, console=console,
+                            err_console=err_console)
+        return
     from . import api
     from .output_folders import default_folder
 

@@ -481,3 +481,14 @@ def test_seek_sweep_reproduces_the_run(tmp_path, twodof_run):
                               "--perturb", "loop_gain=0.9:1.1:3", "--executor", "dask",
                               "--out", str(tmp_path / "x")])
     assert res.exit_code == 2 and "in process" in res.output
+
+
+def test_cli_design_on_a_seek_experiment(tmp_path):
+    out = tmp_path / "d"
+    res = runner.invoke(app, ["design", str(CONFIGS / "experiments" / "seek-fsc-2dof.yaml"),
+                              "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "stable on all 54 cases" in res.output
+    rec = json.loads((out / "design.json").read_text())
+    assert rec["task"] == "seek" and [f["samples"] for f in rec["feedforward"]] == [16, 24]
+    assert (out / "feedforward.csv").exists() and (out / "controller.mat").exists()

@@ -10,7 +10,8 @@ from rich.table import Table
 from ..errors import ConfigError
 from .evaluate import SEEK_METRICS
 
-__all__ = ["simulate_seek_command", "print_seek_table", "sweep_seek_command"]
+__all__ = ["simulate_seek_command", "print_seek_table", "sweep_seek_command",
+           "design_seek_command"]
 
 _HEADS = {"seek_time_ms": "seek [ms]", "overshoot_track": "overshoot [track]",
           "residual_peak": "residual peak", "control_peak_a": "|u| max [A]",
@@ -101,3 +102,47 @@ def sweep_seek_command(experiment: Path, perturb: str, *, out: Path | None, exec
             console.print(f"{lab}: {len(e['unstable'])} unstable, {len(e['not_settled'])} never "
                           "settle", highlight=False)
     console.print(f"wrote {out_dir}")
+
+
+def design_seek_command(experiment: Path, *, out: Path | None, force: bool, console: Any,
+                        err_console: Any) -> None:
+    """``hddbench design`` on a seek experiment: every feedforward (and the feedback)."""
+    from scipy.io import savemat
+
+    from ..loop import close_loop
+    from ..results import atomic_directory, write_json
+    from ..run import design_controller
+    from .config import load_seek_experiment
+    from .run import seek_design_record, seek_inputs, write_feedforward_csv
+
+    cfg = load_seek_experiment(experiment)
+    ctrl = design_controller(cfg.feedback, cfg.plants) if cfg.feedback is not None else None
+    ffs, _ = seek_inputs(cfg)
+    timing = cfg.plants.timing
+    loops = [close_loop(p, ctrl, timing, 1) for p in cfg.plants] if ctrl is not None else None
+    rec = seek_design_record(cfg, ctrl, loops, ffs)
+    out_dir = out or Path("results") / f"design-{cfg.name}"
+    with atomic_directory(out_dir, force) as tmp:
+        write_json(tmp / "design.json", rec)
+        write_feedforward_csv(tmp / "feedforward.csv", ffs)
+        if ctrl is not None:
+            savemat(tmp / "controller.mat", ctrl.to_mat_dict())
+    t = Table(title=f"{cfg.name}: feedforward")
+    for head in ("input", "kind", "N", "cost", "peak [A]", "energy [A^2]", "rest at step"):
+        t.add_column(head, justify="left" if head in ("input", "kind", "cost") else "right")
+    for f in ffs:
+        info = f.info
+        t.add_row(f"{f.name} {f.distance_track:g} track", str(info.get("kind")),
+                  str(info.get("samples", "-")), str(info.get("cost", "table")),
+                  _f(float(abs(f.control).max())), _f(float((f.control ** 2).sum())),
+                  str(info.get("rest_step", "-")))
+    console.print(t)
+    if loops is not None:
+        bad = [p.label for p, lp in zip(cfg.plants, loops, strict=True) if not lp.stable]
+        if bad:
+            err_console.print(f"[bold red]feedback unstable[/] on {len(bad)} of {len(loops)} "
+                              f"cases: {', '.join(bad)}")
+        else:
+            console.print(f"feedback {ctrl.name if ctrl else ''}: stable on all {len(loops)} "
+                          "cases")
+    console.print(f"wrote {out_dir}/design.json and feedforward.csv")

@@ -56,7 +56,7 @@ def residual_spectrum(
     seg = err[start:stop]
     if seg.size > fft_points:
         seg = seg[:fft_points]
-    spec = np.abs(np.fft.fft(seg, fft_points))[: fft_points // 2]
+    spec = np.abs(np.fft.rfft(seg, fft_points))[: fft_points // 2]  # = |fft| of a real signal
     f = np.arange(fft_points // 2) / fft_points / dt
     return spec, f
 

@@ -32,7 +32,8 @@ from .evaluate import SEEK_METRICS, SeekFigures, evaluate_seek, summarise_seek
 from .feedforward import FeedforwardInput, build_feedforward, feedforward_records
 from .simulate import SeekInput, SeekResult, seek_grid, simulate_seek
 
-__all__ = ["SeekOutput", "seek_inputs", "run_seek", "write_seek_run"]
+__all__ = ["SeekOutput", "seek_inputs", "run_seek", "write_seek_run", "seek_design_record",
+           "write_feedforward_csv"]
 
 
 @dataclass
@@ -146,7 +147,7 @@ def _metrics_csv(path: Path, metrics: dict[str, Any]) -> None:
             wr.writerow(["" if row.get(c) is None else row.get(c) for c in _CSV_COLS])
 
 
-def _feedforward_csv(path: Path, ffs: list[FeedforwardInput]) -> None:
+def write_feedforward_csv(path: Path, ffs: list[FeedforwardInput]) -> None:
     n = max(f.control.size for f in ffs)
     with path.open("w", newline="") as fh:
         fh.write("# seek feedforward tables at Ts: u_* [A] held over [k Ts, (k+1) Ts), then "
@@ -160,17 +161,24 @@ def _feedforward_csv(path: Path, ffs: list[FeedforwardInput]) -> None:
             wr.writerow([k, *(repr(float(v)) for v in u), *(repr(float(v)) for v in y)])
 
 
-def design_json(output: SeekOutput) -> dict[str, Any]:
-    """``design.json`` of a seek run: feedback (if any) and the feedforward records."""
-    cfg = output.config
+def seek_design_record(cfg: SeekConfig, controller: Controller | None,
+                       loops: list[ClosedLoop] | None, ffs: list[FeedforwardInput]
+                       ) -> dict[str, Any]:
+    """``design.json`` of a seek: feedback (with per-case stability) and feedforward records."""
     rec: dict[str, Any] = {"task": "seek"}
-    if output.controller is not None:
-        rec.update(design_record(output.controller, cfg.plants, output.loops))
+    if controller is not None:
+        rec.update(design_record(controller, cfg.plants, loops))
     else:
         rec.update({"name": "open loop", "kind": "none", "hold_schedule": [1.0],
                     "sample_time": cfg.plants.timing.sample_time})
-    rec["feedforward"] = feedforward_records(output.feedforwards)
+    rec["feedforward"] = feedforward_records(ffs)
     return rec
+
+
+def design_json(output: SeekOutput) -> dict[str, Any]:
+    """``design.json`` of a seek run (:func:`seek_design_record`)."""
+    return seek_design_record(output.config, output.controller, output.loops,
+                              output.feedforwards)
 
 
 def write_seek_run(output: SeekOutput, out_dir: Path, *, force: bool = False,
@@ -187,7 +195,7 @@ def write_seek_run(output: SeekOutput, out_dir: Path, *, force: bool = False,
         write_json(tmp / "design.json", design_json(output))
         if output.controller is not None:
             savemat(tmp / "controller.mat", output.controller.to_mat_dict())
-        _feedforward_csv(tmp / "feedforward.csv", output.feedforwards)
+        write_feedforward_csv(tmp / "feedforward.csv", output.feedforwards)
         np.savez(
             tmp / "seek.npz",
             position=res.position.astype(np.float32),
