@@ -492,3 +492,21 @@ def test_cli_design_on_a_seek_experiment(tmp_path):
     rec = json.loads((out / "design.json").read_text())
     assert rec["task"] == "seek" and [f["samples"] for f in rec["feedforward"]] == [16, 24]
     assert (out / "feedforward.csv").exists() and (out / "controller.mat").exists()
+
+
+def test_seek_with_disturbances_runs_each_seed(tmp_path):
+    path = _seek_yaml(tmp_path, disturbances="nss", simulation={"seeds": 2},
+                      feedback=str(CONFIGS / "controllers" / "nss-demo-pid-notch.yaml"))
+    from hddbench.seek.config import load_seek_experiment
+    from hddbench.seek.run import run_seek
+
+    with threadpool_limits(1):
+        out = run_seek(load_seek_experiment(path))
+    assert out.result.input_labels == ["fsc-rate-N23 10 track s0", "fsc-rate-N23 10 track s1"]
+    a, b = out.result.position[0]
+    assert np.max(np.abs(a - b)) > 1e-3  # independent seeds
+    quiet = run_seek(load_seek_experiment(_seek_yaml(
+        tmp_path, feedback=str(CONFIGS / "controllers" / "nss-demo-pid-notch.yaml"))))
+    # the disturbances move the head by about their track-following size (tenths of a track)
+    dev = np.abs(a - quiet.result.position[0, 0])
+    assert 0.01 < np.max(dev) < 1.0

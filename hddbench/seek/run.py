@@ -78,11 +78,12 @@ def _disturbances(cfg: SeekConfig, periods: int, inputs: list[SeekInput]
     timing = cfg.plants.timing
     if cfg.replay_path is not None:
         rec = load_replay(cfg.replay_path, periods, timing.torque_per_sample)
-        return {s: DisturbanceSequences(rec.torque[[min(i, rec.n_seeds - 1)]],
-                                        rec.sensor[[min(i, rec.n_seeds - 1)]],
-                                        rec.flutter[[min(i, rec.n_seeds - 1)]],
-                                        rec.rro[[min(i, rec.n_seeds - 1)]], (s,))
-                for i, s in enumerate(seeds)}
+        if rec.n_seeds != len(seeds):
+            raise ConfigError(f"the replay file holds {rec.n_seeds} seed(s) (rows) but the seek "
+                              f"runs {len(seeds)}: set simulation.seeds to {rec.n_seeds}",
+                              cfg.source, "simulation.seeds")
+        return {s: DisturbanceSequences(rec.torque[[i]], rec.sensor[[i]], rec.flutter[[i]],
+                                        rec.rro[[i]], (s,)) for i, s in enumerate(seeds)}
     assert cfg.disturbances is not None
     spec = cfg.disturbances.to_spec()
     return {s: generate(spec, timing, periods, [s]) for s in seeds}
