@@ -570,9 +570,17 @@ def _run_blocked(
     _, _, Op, Tp = _block_operators(F, G, H[:, pos], J[:, pos], L)  # (Cs, L g, n), (.., L nw)
     g = pos.stop - pos.start
     has_mon = mon is not None and mon.stop > mon.start
+    mon_merged = False
     if has_mon:
         assert mon is not None
-        _, _, Om, Tm = _block_operators(F, G, H[:, mon], J[:, mon], L)
+        # monitored outputs see the merged inputs alike through J too (as the PES does): then
+        # their block operators act on the merged block input, a smaller product
+        J_mm = J[:, mon] @ P.T / P.sum(axis=1)
+        mon_merged = bool(np.array_equal(J_mm @ P, J[:, mon]))
+        if mon_merged:
+            _, _, Om, Tm = _block_operators(F, Gm, H[:, mon], J_mm, L)
+        else:
+            _, _, Om, Tm = _block_operators(F, G, H[:, mon], J[:, mon], L)
         nq = mon.stop - mon.start
 
     def per_case(fn: Callable[[int], NDArray]) -> NDArray:
@@ -618,7 +626,8 @@ def _run_blocked(
             out += Wf[None] @ Jt
         mq = None
         if has_mon:
-            mq = (Xb @ Omt + Wb[None] @ Tmt).reshape(Cs, S, nb * L, nq)[:, :, : t1 - t0]
+            Wm = Wc if mon_merged else Wb
+            mq = (Xb @ Omt + Wm[None] @ Tmt).reshape(Cs, S, nb * L, nq)[:, :, : t1 - t0]
         if keep_position:
             p = (Xb @ Opt + Wb[None] @ Tpt).reshape(Cs, S, nb * L, g)
             emit(t0, out[:, :, : t1 - t0], p[:, :, : t1 - t0], mq)

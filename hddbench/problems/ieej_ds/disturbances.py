@@ -25,7 +25,9 @@ C_f x_f[n]``) and ``evaluation_window`` (``port``: the off-by-one window of 1,00
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cache
 from importlib.resources import files
@@ -119,15 +121,16 @@ def fast_step() -> float:
     return Ts / FAST_STEPS
 
 
+def _uniform(mode: str, k: int, n_fast: int, seed: int) -> NDArray[np.float64]:
+    """Sequence ``u_k`` (section 5.1): ``port``: ``RandomState(k)``, else the project's stream."""
+    if mode == "port":
+        return np.random.RandomState(k).random_sample(n_fast) - 0.5
+    return np.random.default_rng([_STREAM_BASE + k, int(seed)]).random(n_fast) - 0.5
+
+
 def random_inputs(mode: str, n_fast: int, seed: int = 0) -> NDArray[np.float64]:
     """The 14 sequences ``u_1..u_14`` (14, n_fast), uniform on [-0.5, 0.5) (section 5.1)."""
-    out = np.empty((14, n_fast))
-    for k in range(1, 15):
-        if mode == "port":
-            out[k - 1] = np.random.RandomState(k).random_sample(n_fast) - 0.5
-        else:
-            out[k - 1] = np.random.default_rng([_STREAM_BASE + k, int(seed)]).random(n_fast) - 0.5
-    return out
+    return np.stack([_uniform(mode, k, n_fast, seed) for k in range(1, 15)])
 
 
 def _zoh(A: NDArray, B: NDArray, C: NDArray, D: NDArray, h: float) -> tuple[NDArray, ...]:
@@ -168,11 +171,21 @@ def state_filter(Phi: NDArray, Gamma: NDArray, C: NDArray, u: NDArray) -> NDArra
     lam, V = np.linalg.eig(Phi)
     b = np.linalg.solve(V, Gamma[:, 0].astype(complex))
     c = (C[0] @ V).astype(complex)
-    y = np.zeros(u.shape, dtype=complex)
+    y = np.zeros(u.shape)
+    done: set[int] = set()
     for i in range(lam.size):
-        # z_i[n] = lam z_i[n-1] + b_i u[n-1]: the numerator [0, b] delays by one step
-        y += c[i] * lfilter([0.0, b[i]], [1.0, -lam[i]], u.astype(complex), axis=-1)
-    return np.ascontiguousarray(y.real)
+        if i in done:
+            continue
+        # z_i[n] = lam z_i[n-1] + b_i u[n-1]: the numerator [0, c_i b_i] delays by one step
+        if lam[i].imag != 0.0:  # a complex pair: its partner's output is the conjugate
+            partner = [j for j in range(lam.size) if j not in done and j != i]
+            j = min(partner, key=lambda j: abs(lam[j] - np.conj(lam[i])))
+            done.add(j)
+            y += 2.0 * lfilter([0.0, c[i] * b[i]], [1.0, -lam[i]], u, axis=-1).real
+        else:
+            y += lfilter([0.0, (c[i] * b[i]).real], [1.0, -lam[i].real], u, axis=-1)
+        done.add(i)
+    return np.ascontiguousarray(y)
 
 
 @cache
@@ -297,16 +310,31 @@ def generate(
     fans = fan_filters()
     df = np.zeros((len(seeds), n_fast))
     dp = np.zeros((len(seeds), n_fast))
+    rv_on = cfg.rotational_vibration.enabled and cfg.rotational_vibration.scale != 0.0
+    fan_on = cfg.fan.enabled and cfg.fan.scale != 0.0
     for i, s in enumerate(seeds):
-        u = random_inputs(cfg.mode, n_fast, s)
-        if cfg.rotational_vibration.enabled and cfg.rotational_vibration.scale:
-            d = state_filter(Pf, Gf, Cf, u[0])
-            if cfg.feedthrough:
-                d = d + Df * u[0]
-            df[i] = d * cfg.rotational_vibration.scale
-        if cfg.fan.enabled and cfg.fan.scale:
+
+        def stream(k: int, seed: int = s) -> NDArray[np.float64]:
+            """Sequence u_k drawn and filtered (k = 1: RV filter, k >= 2: fan filter k - 1)."""
+            u = _uniform(cfg.mode, k, n_fast, seed)
+            if k == 1:
+                d = state_filter(Pf, Gf, Cf, u)
+                return d + Df * u if cfg.feedthrough else d
+            Pi, Gi, Ci = fans[k - 2]
+            return state_filter(Pi, Gi, Ci, u)
+
+        ks = ([1] if rv_on else []) + (list(range(2, 15)) if fan_on else [])
+        # the 14 streams are independent: drawn and filtered in threads (numpy and scipy release
+        # the GIL there), summed in a fixed order, so the bits never depend on the threads
+        with ThreadPoolExecutor(max(1, min(len(ks), os.cpu_count() or 1))) as pool:
+            out: dict[int, NDArray[np.float64]] = dict(
+                zip(ks, pool.map(stream, ks), strict=True)
+            )
+        if rv_on:
+            df[i] = out[1] * cfg.rotational_vibration.scale
+        if fan_on:
             acc = np.zeros(n_fast)
-            for j, (Pi, Gi, Ci) in enumerate(fans):
-                acc += state_filter(Pi, Gi, Ci, u[1 + j])
+            for k in range(2, 15):
+                acc += out[k]
             dp[i] = acc * cfg.fan.scale
     return IeejDisturbances(df, dp, rro, seeds, cfg.mode)

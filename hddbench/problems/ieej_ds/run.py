@@ -15,6 +15,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ...config import RunConfig
 from ...controllers.base import Controller
@@ -27,7 +28,12 @@ from .disturbances import IeejDisturbanceConfig, IeejDisturbances, generate
 from .evaluation import IEEJ_FIGURES, Window, evaluation_window, figures
 from .plants import FAST_STEPS
 
-__all__ = ["ieej_loops", "ieej_inputs", "run_ieej", "run_problem"]
+__all__ = ["ieej_loops", "ieej_inputs", "run_ieej", "run_problem", "IEEJ_BLOCK"]
+
+#: Block length of the blocked engine [periods]: with 42 inputs and 20-point output groups per
+#: period the block-Toeplitz products grow with L, so a shorter block than the NSS default (24)
+#: is faster here (measured: L = 8 takes half the time of L = 24; the figures agree to 1e-15).
+IEEJ_BLOCK = 8
 
 
 def ieej_loops(plants: Any, controller: Controller) -> list[ClosedLoop]:
@@ -84,7 +90,10 @@ def run_ieej(
     t0 = time.perf_counter()
     plants = cfg.plants
     ctrl = controller if controller is not None else design_controller(cfg.controller, plants)
-    loops = ieej_loops(plants, ctrl)  # checks actuators and outputs before any drawing
+    with threadpool_limits(limits=1, user_api="blas"):  # small LAPACK calls: one thread is fastest
+        loops = ieej_loops(plants, ctrl)  # checks actuators and outputs before any drawing
+        for lp in loops:
+            _ = lp.spectral_radius  # computed once (cached) here
     dist, win = ieej_inputs(cfg)
     res = simulate_loops(
         loops,
@@ -96,6 +105,7 @@ def run_ieej(
         keep_position=analyse,
         keep_monitor=analyse,
         engine=cfg.simulation.engine,
+        block=IEEJ_BLOCK,
         progress=progress,
     )
     assert res.monitor_peak is not None
