@@ -59,7 +59,7 @@ from scipy.optimize import brentq, minimize_scalar
 from .controllers.base import Controller
 from .errors import ResultsError
 from .loop import ClosedLoop, open_loop
-from .plants import Plant
+from .plants import Plant, nominal_index
 from .timing import Timing
 
 __all__ = [
@@ -467,7 +467,8 @@ class CaseAnalysis:
     open_loop : ndarray (nf,) complex
         ``L(e^{j 2 pi f Ts})``.
     position : ndarray (g, nf) complex
-        ``P_i``: output disturbance at Ts -> head position error at ``t_i = i Ts / g``.
+        ``P_i``: output disturbance at Ts -> head position error at ``t_i = i Ts / g`` (read
+        from analysis.npz: (0, nf) for every case but the nominal one).
     grid : ndarray (g,)
         Fractions of Ts.
     """
@@ -683,7 +684,7 @@ class RunAnalysis:
     psd_frequency_hz : ndarray (nfp,)
     psd_pes, psd_nrpe : ndarray (C, nfp)
         Welch PSD [(%TP)^2/Hz] of the PES and the NRPE over the evaluation window, mean over
-        seeds (NaN for an unstable case).
+        seeds (NaN for an unstable case; read from analysis.npz: the nominal case only).
     sources : tuple of str
     psd_sources : ndarray (len(sources), nfp)
         PES PSD of the nominal case with one disturbance source alone [(%TP)^2/Hz].
@@ -748,7 +749,13 @@ class RunAnalysis:
 
     # ------------------------------------------------------------------ files
     def write(self, folder: Path) -> None:
-        """``analysis.npz`` (arrays) and ``analysis.json`` (margins with every crossing)."""
+        """``analysis.npz`` (arrays) and ``analysis.json`` (margins with every crossing).
+
+        Compact, for plots: responses complex64 (every figure is computed before, from the
+        exact responses); the intersample response ``P_i`` and the PSDs of the nominal case
+        only (the report's and compare's; every case's peak is in analysis.json and every
+        case's PES in pes.npz), float32.
+        """
         folder = Path(folder)
         np.savez(
             folder / "analysis.npz",
@@ -756,14 +763,16 @@ class RunAnalysis:
             sample_time=self.sample_time,
             nominal=self.nominal,
             frequency_hz=self.cases[0].frequency_hz,
-            open_loop=np.stack([c.open_loop for c in self.cases]),
-            position=np.stack([c.position for c in self.cases]).astype(np.complex64),
+            open_loop=np.stack([c.open_loop for c in self.cases]).astype(np.complex64),
+            position=self.cases[self.nominal].position[None].astype(np.complex64),
+            position_case=np.array([self.nominal]),
             grid=self.cases[0].grid,
             stable=np.array([c.stable for c in self.cases]),
             spectral_radius=np.array([c.spectral_radius for c in self.cases]),
             psd_frequency_hz=self.psd_frequency_hz,
-            psd_pes=self.psd_pes,
-            psd_nrpe=self.psd_nrpe,
+            psd_pes=self.psd_pes[self.nominal][None].astype(np.float32),
+            psd_nrpe=self.psd_nrpe[self.nominal][None].astype(np.float32),
+            psd_case=np.array([self.nominal]),
             sources=np.array(self.sources),
             psd_sources=self.psd_sources,
             hold_segments=self.hold_segments,
@@ -803,12 +812,23 @@ class RunAnalysis:
             cases = [_case_from_record(c, d, i) for i, c in enumerate(rec["cases"])]
             return cls(
                 cases, float(d["sample_time"]), int(d["nominal"]), d["psd_frequency_hz"],
-                d["psd_pes"], d["psd_nrpe"], tuple(str(s) for s in d["sources"]),
+                _case_rows(d, "psd_pes", len(cases)), _case_rows(d, "psd_nrpe", len(cases)),
+                tuple(str(s) for s in d["sources"]),
                 d["psd_sources"], d["hold_segments"], d["hold_impulse"], int(d["sectors"]),
                 int(d["start"]),
             )
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ResultsError(f"{folder}: cannot read the stored analysis ({exc!r})") from None
+
+
+def _case_rows(d: dict[str, NDArray], key: str, n_cases: int) -> NDArray[np.float64]:
+    """PSD rows (n_cases, nfp) from the stored ``psd_case`` rows (NaN elsewhere; older: all)."""
+    stored = np.asarray(d[key], float)
+    if "psd_case" not in d:
+        return stored
+    out = np.full((n_cases, stored.shape[-1]), np.nan)
+    out[np.asarray(d["psd_case"], int)] = stored
+    return out
 
 
 def _case_from_record(c: dict[str, Any], d: dict[str, NDArray], i: int) -> CaseAnalysis:
@@ -819,19 +839,15 @@ def _case_from_record(c: dict[str, Any], d: dict[str, NDArray], i: int) -> CaseA
     for k in ("gain_margins_db", "phase_crossovers_hz", "phase_margins_deg", "gain_crossovers_hz"):
         m[k] = tuple(math.inf if v is None else v for v in m[k])
     peak = c["max_intersample_sensitivity_db"]
+    # P_i is stored for the cases of ``position_case`` (the nominal one); older folders: all.
+    kept = list(d["position_case"]) if "position_case" in d else list(range(len(d["position"])))
+    position = (d["position"][kept.index(i)].astype(complex) if i in kept
+                else np.zeros((0, d["frequency_hz"].size), complex))
     return CaseAnalysis(
         c["label"], bool(c["stable"]), float(c["spectral_radius"]), Margins(**m),
-        math.nan if peak is None else peak, d["frequency_hz"], d["open_loop"][i],
-        d["position"][i].astype(complex), d["grid"],
+        math.nan if peak is None else peak, d["frequency_hz"], d["open_loop"][i].astype(complex),
+        position, d["grid"],
     )
-
-
-def nominal_index(plants: Any) -> int:
-    """Case of model 1 at loop gain 1 (else case 0)."""
-    for i, p in enumerate(plants):
-        if p.model == 1 and abs(p.loop_gain - 1.0) < 1e-12:
-            return i
-    return 0
 
 
 def analyse_run(
@@ -839,8 +855,9 @@ def analyse_run(
     controller: Controller,
     loops: list[ClosedLoop],
     disturbances: Any,
-    pes: NDArray[np.float64],
+    pes: NDArray[np.float64] | None,
     start: int,
+    spectra: Any = None,
 ) -> RunAnalysis:
     """Analyse every case and compute the stored PSDs (per-source ones by simulation).
 
@@ -857,6 +874,9 @@ def analyse_run(
         Simulated PES [track].
     start : int
         First evaluated sample (metrics.evaluation_start).
+    spectra : hddbench.streaming.Spectra, optional
+        The PSDs, already reduced while the run was streamed; then ``disturbances`` and ``pes``
+        are not used.
     """
     from .disturbances import SOURCES
     from .metrics import PERCENT_PER_TRACK
@@ -869,13 +889,19 @@ def analyse_run(
         analyse_case(p, controller, timing, loop=lp, f_plot=f_plot)
         for p, lp in zip(plants, loops, strict=True)
     ]
+    nom = nominal_index(plants)
+    if spectra is not None:
+        return RunAnalysis(
+            cases, Ts, nom, spectra.frequency_hz, spectra.pes, spectra.nrpe, tuple(SOURCES),
+            spectra.sources, np.asarray(controller.hold.segments),
+            hold_impulse_response(controller), timing.sectors, start,
+        )
     x = np.asarray(pes, float)[..., start:] * PERCENT_PER_TRACK
     x_nrpe = nrpe(x, timing.sectors)
     nfft = min(WELCH_NFFT, x_nrpe.shape[-1])  # one frequency grid for both, short runs too
     fp, psd_pes = welch_psd(x, Ts, nfft)
     _, psd_nrpe = welch_psd(x_nrpe, Ts, nfft)
     psd_pes, psd_nrpe = psd_pes.mean(axis=1), psd_nrpe.mean(axis=1)
-    nom = nominal_index(plants)
     S = disturbances.n_seeds
     psd_src = np.full((len(SOURCES), fp.size), np.nan)
     if loops[nom].stable:

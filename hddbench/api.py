@@ -385,6 +385,9 @@ def run_config(
     controller: Controller | None = None,
     analyse: bool = True,
     progress: Callable[[int, int], None] | None = None,
+    keep: str = "first-seed",
+    keep_control: bool = False,
+    max_memory: int | str | None = None,
 ) -> Run:
     """Run a validated :class:`~hddbench.config.RunConfig` (what :func:`run` ends in).
 
@@ -399,6 +402,12 @@ def run_config(
         Add the loop analysis.
     progress : callable, optional
         ``progress(done, total)`` while simulating.
+    keep, keep_control : str, bool
+        Signals kept (float32) for the run folder: ``"nominal"``, ``"first-seed"`` (default)
+        or ``"all-seeds"`` PES rows, and the control input too (:func:`hddbench.run.run_experiment`).
+    max_memory : int or str, optional
+        Refuse the run when its estimated peak memory exceeds this (bytes or ``"8GiB"``;
+        default half the machine's RAM), before any work.
 
     Returns
     -------
@@ -411,7 +420,8 @@ def run_config(
     # One BLAS thread, as the CLI runs: the loop's matrices are small, and the same setting
     # for every caller keeps API and CLI results bit-identical.
     with threadpool_limits(limits=1, user_api="blas"):
-        out = run_experiment(cfg, controller=controller, progress=progress, analyse=analyse)
+        out = run_experiment(cfg, controller=controller, progress=progress, analyse=analyse,
+                             keep=keep, keep_control=keep_control, max_memory=max_memory)
     return Run(out)
 
 
@@ -433,6 +443,7 @@ def run(
     cases: Sequence[int] | str | None = None,
     analyse: bool = True,
     progress: Callable[[int, int], None] | None = None,
+    max_memory: int | str | None = None,
 ) -> Run:
     """Run an experiment (what ``hddbench simulate EXPERIMENT.yaml`` computes).
 
@@ -449,6 +460,9 @@ def run(
         Add the loop analysis (margins, S/T, PSDs): needed for the report and the figures.
     progress : callable, optional
         ``progress(done, total)`` while simulating.
+    max_memory : int or str, optional
+        Refuse the run when its estimated peak memory exceeds this (bytes or ``"8GiB"``;
+        default half the machine's RAM), before any work.
 
     Returns
     -------
@@ -458,6 +472,8 @@ def run(
     ------
     ConfigError
         A config error naming the file (or ``experiment``), the key and what is allowed.
+    MemoryLimitError
+        The run would need more than ``max_memory``.
     DesignError
         The designer failed.
 
@@ -484,7 +500,7 @@ def run(
     spec = _cases_spec(cases)
     if spec:
         cfg = cfg.with_cases(spec)
-    return run_config(cfg, analyse=analyse, progress=progress)
+    return run_config(cfg, analyse=analyse, progress=progress, max_memory=max_memory)
 
 
 def evaluate(
@@ -501,6 +517,7 @@ def evaluate(
     method: str | None = None,
     name: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    max_memory: int | str | None = None,
 ) -> Run:
     """Evaluate a controller on a plant set with the benchmark's disturbances.
 
@@ -537,6 +554,10 @@ def evaluate(
         Experiment name (default ``evaluate-<controller name>``).
     progress : callable, optional
         ``progress(done, total)`` while simulating.
+    max_memory : int or str, optional
+        Refuse the run (:class:`hddbench.limits.MemoryLimitError`) when its estimated peak
+        memory exceeds this (bytes or ``"8GiB"``; default half the machine's RAM), before any
+        work.
 
     Returns
     -------
@@ -593,7 +614,8 @@ def evaluate(
     spec = _cases_spec(cases)
     if spec:
         cfg = cfg.with_cases(spec)
-    return run_config(cfg, controller=ctrl, analyse=analyse, progress=progress)
+    return run_config(cfg, controller=ctrl, analyse=analyse, progress=progress,
+                      max_memory=max_memory)
 
 
 # ---------------------------------------------------------------------------------- design

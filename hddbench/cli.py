@@ -123,8 +123,24 @@ def simulate(
     cases: str | None = typer.Option(None, "--cases", help="e.g. 0,3,7-9 or m01"),
     force: bool = typer.Option(False, "--force", help="replace an existing run folder"),
     report: bool = typer.Option(True, "--report/--no-report", help="write figures and report.md"),
+    margins: bool = typer.Option(
+        False, "--margins", help="with --no-report: still run the loop analysis (margins, S/T)"
+    ),
+    signals: str = typer.Option(
+        "first-seed", "--signals", help="PES kept in pes.npz (float32): nominal | first-seed | "
+        "all-seeds"
+    ),
+    control: bool = typer.Option(False, "--control", help="also keep the control input"),
+    max_memory: str | None = typer.Option(
+        None, "--max-memory", help="refuse runs estimated above this (e.g. 4GiB; default: half "
+        "the RAM)"
+    ),
 ) -> None:
-    """Simulate an experiment on all its cases and seeds; write metrics and PES to a run folder."""
+    """Simulate an experiment on all its cases and seeds; write metrics and PES to a run folder.
+
+    The loop analysis (margins, S/T, spectra) runs for the report; with --no-report only when
+    --margins asks for it.
+    """
     from .seek.config import is_seek_experiment
 
     if is_seek_experiment(experiment):  # task: seek (hddbench.seek)
@@ -147,7 +163,14 @@ def simulate(
             task = bar.add_task(
                 f"{cfg.name}: {len(cfg.plants)} cases x {cfg.simulation.seeds} seeds", total=1.0
             )
-            result = api.run_config(cfg, progress=lambda d, n: bar.update(task, completed=d / n))
+            result = api.run_config(
+                cfg,
+                progress=lambda d, n: bar.update(task, completed=d / n),
+                analyse=report or margins,
+                keep=signals,
+                keep_control=control,
+                max_memory=max_memory,
+            )
         result.save(out_dir, force=force, report=report)
     print_metrics_table(
         result.metrics,

@@ -25,7 +25,6 @@ from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import cont2discrete, lfilter
 
 from .errors import ConfigError, SimulationError
 from .timing import Timing
@@ -160,16 +159,24 @@ def _rng(spec: DisturbanceSpec, source: str, seed: int) -> np.random.Generator:
 def _flutter(
     spec: DisturbanceSpec, timing: Timing, n: int, seeds: Sequence[int]
 ) -> NDArray[np.float64]:
+    # scipy.signal costs about a second to import: only runs with flutter load it.
+    from scipy.signal import cont2discrete, lfilter
+
     Ts = timing.sample_time
     out = np.zeros((len(seeds), n))
-    k = len(spec.flutter_modes)
-    drives = np.stack([_rng(spec, "flutter", s).standard_normal((k, n)) for s in seeds])
-    for i, mode in enumerate(spec.flutter_modes):
+    coeffs = []
+    for mode in spec.flutter_modes:
         w = 2.0 * np.pi * mode.f_hz
         num = [mode.amplitude * 2.0 * mode.zeta * w * w]
         den = [1.0, 2.0 * mode.zeta * w, w * w]
         numd, dend, _ = cont2discrete((num, den), Ts, method="zoh")
-        out += lfilter(np.ravel(numd), dend, drives[:, i, :], axis=-1)
+        coeffs.append((np.ravel(numd), dend))
+    # Mode i of a seed filters the i-th block of n draws of that seed's stream (drawn one mode
+    # at a time: the same numbers as one (modes, n) draw, a ninth of the memory).
+    for si, s in enumerate(seeds):
+        rng = _rng(spec, "flutter", s)
+        for b, a in coeffs:
+            out[si] += lfilter(b, a, rng.standard_normal(n))
     return out
 
 

@@ -104,23 +104,29 @@ def pes_metrics(pes_track: NDArray[np.float64], sectors: int, start: int) -> dic
     start : int
         First evaluated sample (:func:`evaluation_start`).
     """
-    x = np.asarray(pes_track, float)[..., start:] * PERCENT_PER_TRACK
-    n = x.shape[-1]
+    pes_track = np.asarray(pes_track)
+    n = pes_track.shape[-1] - start
     rd = n // sectors
     if rd < 2:
         raise ValueError(
             f"the evaluation needs at least 2 revolutions after t = 10 ms; got {n} samples "
             f"({n / sectors:.2f} revolutions)"
         )
-    revs = x[..., : rd * sectors].reshape(*x.shape[:-1], rd, sectors)
-    rpe = revs.mean(axis=-2)
-    var_j = revs.var(axis=-2, ddof=1)
-    return {
-        "nrpe_3sigma": 3.0 * np.sqrt(var_j.mean(axis=-1)),
-        "rpe_pp": rpe.max(axis=-1) - rpe.min(axis=-1),
-        "pes_3sigma": 3.0 * x.std(axis=-1, ddof=1),
-        "tpe_pp": x.max(axis=-1) - x.min(axis=-1),
-    }
+    # One (case, seed) row at a time: the temporaries are a few rows, not a few batches, and a
+    # row's figures (and bits) never depend on the batch it came in (streamed evaluation).
+    lead = pes_track.shape[:-1]
+    rows = pes_track.reshape(-1, pes_track.shape[-1])
+    out = {name: np.empty(rows.shape[0]) for name in PES_METRICS}
+    for i, row in enumerate(rows):
+        x = np.asarray(row[start:], float) * PERCENT_PER_TRACK
+        revs = x[: rd * sectors].reshape(rd, sectors)
+        rpe = revs.mean(axis=0)
+        var_j = revs.var(axis=0, ddof=1)
+        out["nrpe_3sigma"][i] = 3.0 * np.sqrt(var_j.mean())
+        out["rpe_pp"][i] = rpe.max() - rpe.min()
+        out["pes_3sigma"][i] = 3.0 * x.std(ddof=1)
+        out["tpe_pp"][i] = x.max() - x.min()
+    return {name: v.reshape(lead) for name, v in out.items()}
 
 
 def position_3sigma(moments: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -568,3 +568,14 @@ def perturbed_modal_plant(
 
 
 __all__ += ["perturbed_modal_plant"]
+
+
+def nominal_index(plants: Any) -> int:
+    """Case of model 1 at loop gain 1 (else case 0): the nominal case of a plant set."""
+    for i, p in enumerate(plants):
+        if p.model == 1 and abs(p.loop_gain - 1.0) < 1e-12:
+            return i
+    return 0
+
+
+__all__ += ["nominal_index"]

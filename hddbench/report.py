@@ -82,9 +82,18 @@ class RunData:
         nom = self.analysis.nominal
         try:
             with np.load(self.folder / "pes.npz") as z:
-                pes = np.asarray(z["pes"][nom, 0], float) * PERCENT_PER_TRACK
-                control = (np.asarray(z["control"][nom, 0], float) if "control" in z.files
-                           else None)
+                # Rows of the kept signals (run.pes_arrays); folders before them keep all.
+                rows = list(z["case_index"]) if "case_index" in z.files else None
+                row = rows.index(nom) if rows is not None else nom
+                pes = np.asarray(z["pes"][row, 0], float) * PERCENT_PER_TRACK
+                control = None
+                if "control" in z.files:
+                    control = np.asarray(z["control"][row, 0], float)
+                elif "control_window" in z.files:  # the nominal case over the report's window
+                    win = np.asarray(z["control_window"], float)
+                    a = int(z["control_window_start"])
+                    control = np.full((pes.size, win.shape[-1]), np.nan)
+                    control[a : a + win.shape[0]] = win
         except (OSError, ValueError, KeyError) as exc:
             raise ResultsError(f"{self.folder}/pes.npz: cannot read ({exc})") from None
         return {"pes": pes, "control": control}
@@ -448,6 +457,12 @@ def rebuild_report(run_dir: Path) -> Path:
         ``run_dir`` is not a complete run folder of this api_version.
     """
     run_dir = Path(run_dir)
+    read_run(run_dir)
+    if not all((run_dir / f).exists() for f in ("analysis.npz", "analysis.json")):
+        raise ResultsError(
+            f"{run_dir} was written without the loop analysis (simulate --no-report); re-run "
+            "it without --no-report, or with --margins, to make a report"
+        )
     read_run(run_dir, RUN_INPUTS)
     # the staged copy keeps every stored file, so a complete run folder of this api_version
     # (read_run above) may be rebuilt even when it predates the output marker

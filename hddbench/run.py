@@ -20,13 +20,21 @@ import yaml
 from .cache import cached_generate
 from .config import DEFAULT_DESIGN_PLANT, ControllerSpec, RunConfig
 from .controllers.base import Controller
-from .disturbances import DisturbanceSequences, load_replay
+from .disturbances import DisturbanceSequences, generate, load_replay
 from .errors import ConfigError
+from .limits import (
+    KEEP_SIGNALS,
+    RunSize,
+    check_memory,
+    estimate_run_memory,
+    resolve_memory_limit,
+)
 from .loop import ClosedLoop, close_loop
-from .metrics import METRICS, evaluation_start, pes_metrics, position_3sigma, summarise
-from .plants import PlantSet, load_plant_set
+from .metrics import METRICS, evaluation_start, position_3sigma, summarise
+from .plants import PlantSet, load_plant_set, nominal_index
 from .results import atomic_directory, now_iso, provenance, write_json
-from .simulate import SimResult, simulate_loops
+from .simulate import SimResult
+from .streaming import evaluate_stream
 
 __all__ = [
     "RunOutput",
@@ -35,7 +43,9 @@ __all__ = [
     "disturbance_sequences",
     "case_info",
     "run_experiment",
+    "run_size",
     "write_run",
+    "pes_arrays",
     "write_design",
     "METRIC_COLUMNS",
 ]
@@ -104,14 +114,38 @@ def case_info(plants: PlantSet) -> list[dict[str, Any]]:
     ]
 
 
-def disturbance_sequences(cfg: RunConfig, n_samples: int) -> DisturbanceSequences:
-    """Generate (or replay) the disturbance sequences of a run."""
+def disturbance_sequences(
+    cfg: RunConfig, n_samples: int, seeds: tuple[int, int] | None = None
+) -> DisturbanceSequences:
+    """Generate (or replay) the disturbance sequences of a run.
+
+    ``seeds = (s0, s1)`` gives only the run's seeds ``s0 .. s1 - 1`` (0-based: the same
+    sequences as those rows of the whole set; a streamed run generates one group at a time).
+    """
     sim = cfg.simulation
     if cfg.replay_path is not None:
-        return load_replay(cfg.replay_path, n_samples, cfg.plants.timing.torque_per_sample)
+        rec = load_replay(cfg.replay_path, n_samples, cfg.plants.timing.torque_per_sample)
+        if seeds is None:
+            return rec
+        a, b = seeds
+        return DisturbanceSequences(rec.torque[a:b], rec.sensor[a:b], rec.flutter[a:b],
+                                    rec.rro[a:b], rec.seeds[a:b])
     assert cfg.disturbances is not None
-    seeds = range(sim.seed, sim.seed + sim.seeds)
-    return cached_generate(cfg.disturbances.to_spec(), cfg.plants.timing, n_samples, seeds)
+    a, b = seeds if seeds is not None else (0, sim.seeds)
+    spec = cfg.disturbances.to_spec()
+    if (a, b) == (0, sim.seeds):  # the whole set: memoised (evaluate in optimisation loops)
+        return cached_generate(spec, cfg.plants.timing, n_samples,
+                               range(sim.seed, sim.seed + sim.seeds))
+    # one group of a streamed run: not cached, so only one group is held at a time
+    return generate(spec, cfg.plants.timing, n_samples, range(sim.seed + a, sim.seed + b))
+
+
+def _replay_seeds(cfg: RunConfig) -> int | None:
+    """Rows (seeds) of a replay file, read from its header; None for generated disturbances."""
+    if cfg.replay_path is None:
+        return None
+    return disturbance_sequences(cfg, cfg.simulation.revolutions * cfg.plants.timing.sectors
+                                 ).n_seeds
 
 
 @dataclass
@@ -127,6 +161,29 @@ class RunOutput:
     started: str
     elapsed_s: float
     analysis: Any = None  # hddbench.analysis.RunAnalysis (margins, S/T, PSDs) or None
+    #: The streamed evaluation (hddbench.streaming.Evaluation): which signals ``result`` keeps.
+    evaluation: Any = None
+
+
+def run_size(cfg: RunConfig, *, keep: str = "first-seed", keep_control: bool = False,
+             analyse: bool = True, loops: list[ClosedLoop] | None = None,
+             controller: Controller | None = None, seeds: int | None = None) -> RunSize:
+    """What the run's memory depends on (:class:`hddbench.limits.RunSize`)."""
+    sim = cfg.simulation
+    timing = cfg.plants.timing
+    return RunSize(
+        cases=len(cfg.plants),
+        seeds=seeds if seeds is not None else sim.seeds,
+        samples=sim.revolutions * timing.sectors,
+        revolutions=sim.revolutions,
+        loop_order=max((lp.order for lp in loops), default=0) if loops else 0,
+        hold_segments=controller.hold.count if controller is not None else 1,
+        intersample_points=sim.intersample_points,
+        torque_per_sample=timing.torque_per_sample,
+        keep=keep,
+        keep_control=keep_control,
+        analysis=analyse,
+    )
 
 
 def run_experiment(
@@ -134,24 +191,32 @@ def run_experiment(
     *,
     controller: Controller | None = None,
     progress: Callable[[int, int], None] | None = None,
-    keep_control: bool = True,
+    keep_control: bool = False,
     analyse: bool = True,
+    keep: str = "first-seed",
+    max_memory: int | str | None = None,
 ) -> RunOutput:
-    """Design (unless given), simulate all cases and seeds in one batch, evaluate.
+    """Design (unless given), simulate all cases and seeds streamed in groups, evaluate.
 
     With ``analyse`` the loop analysis (hddbench.analysis: margins, S/T, PSDs, per-source PES)
-    is added to the metrics and kept for ``analysis.npz`` / ``analysis.json``.
+    is added to the metrics and kept for ``analysis.npz`` / ``analysis.json``.  ``keep``
+    (:data:`hddbench.limits.KEEP_SIGNALS`) and ``keep_control`` choose the float32 signals of
+    ``result``; the figures are always computed from the float64 PES.  The run's peak memory is
+    estimated before any work and refused past ``max_memory`` (bytes or ``"8GiB"``; default
+    half the machine's RAM) with :class:`hddbench.limits.MemoryLimitError`.
 
     A plant set of another benchmark problem (``PlantSet.problem``, e.g. the IEEJ dual-stage
     benchmark) runs the same stages with that problem's inputs, window and figures
     (:mod:`hddbench.problems`).
     """
+    if keep not in KEEP_SIGNALS:
+        raise ConfigError(f"unknown signals '{keep}' (allowed: {', '.join(KEEP_SIGNALS)})",
+                          "--signals")
     if cfg.plants.problem != "nss":
         return _run_problem(cfg, controller, progress, keep_control, analyse)
     started = now_iso()
     t0 = time.perf_counter()
     plants = cfg.plants
-    ctrl = controller if controller is not None else design_controller(cfg.controller, plants)
     sim = cfg.simulation
     timing = plants.timing
     n = sim.revolutions * timing.sectors
@@ -164,32 +229,49 @@ def run_experiment(
             cfg.source,
             "simulation.revolutions",
         )
-    dist = disturbance_sequences(cfg, n)
+    limit = resolve_memory_limit(max_memory)
+    n_seeds = _replay_seeds(cfg)
+    sizing = {"keep": keep, "keep_control": keep_control, "analyse": analyse, "seeds": n_seeds}
+    check_memory(estimate_run_memory(run_size(cfg, **sizing)), limit)  # type: ignore[arg-type]
+    ctrl = controller if controller is not None else design_controller(cfg.controller, plants)
     loops = [close_loop(p, ctrl, timing, sim.intersample_points) for p in plants]
-    res = simulate_loops(
+    size = run_size(cfg, loops=loops, controller=ctrl, **sizing)  # type: ignore[arg-type]
+    estimate = estimate_run_memory(size)
+    check_memory(estimate, limit)
+    nominal = nominal_index(plants)
+    ev = evaluate_stream(
         loops,
-        dist.loop_inputs(),
+        lambda s0, s1: disturbance_sequences(cfg, n, (s0, s1)),
+        size.seeds,
         sample_time=timing.sample_time,
-        skip=start,
+        sectors=timing.sectors,
+        start=start,
+        plan=estimate.plan,
+        keep=keep,
         keep_control=keep_control,
+        nominal=nominal,
+        spectra=analyse,
         engine=sim.engine,
         progress=progress,
     )
-    per_seed = pes_metrics(np.where(res.stable[:, None, None], res.pes, 0.0), timing.sectors, start)
-    per_seed["position_3sigma"] = position_3sigma(res.position_moments)
+    res = SimResult(ev.pes, ev.control, None, ev.moments, ev.stable, ev.spectral_radius,  # type: ignore[arg-type]
+                    [lp.label for lp in loops], timing.sample_time, loops[0].grid, start)
+    per_seed = dict(ev.per_seed)
+    per_seed["position_3sigma"] = position_3sigma(ev.moments)
     metrics = summarise(per_seed, res.stable, case_info(plants))
     for entry, radius in zip(metrics["cases"], res.spectral_radius, strict=True):
         entry["spectral_radius"] = float(radius)
     metrics["units"] = {k: METRICS[k].unit for k in METRIC_COLUMNS}
-    metrics["seeds"] = list(dist.seeds)
+    metrics["seeds"] = (list(range(sim.seed, sim.seed + sim.seeds)) if cfg.replay_path is None
+                        else [])
     analysis = None
     if analyse:
         from .analysis import analyse_run
 
-        analysis = analyse_run(plants, ctrl, loops, dist, res.pes, start)
+        analysis = analyse_run(plants, ctrl, loops, None, None, start, spectra=ev.spectra)
         analysis.update_metrics(metrics)
     return RunOutput(
-        cfg, ctrl, loops, res, metrics, per_seed, started, time.perf_counter() - t0, analysis
+        cfg, ctrl, loops, res, metrics, per_seed, started, time.perf_counter() - t0, analysis, ev
     )
 
 
@@ -213,11 +295,12 @@ def _run_problem(
 
 
 def _metrics_csv(path: Path, metrics: dict[str, Any]) -> None:
-    from .analysis import ANALYSIS_METRICS
-
     figures = metrics.get("figures", METRIC_COLUMNS)  # a problem's own figures (hddbench.problems)
     cols = ["index", "label", "model", "loop_gain", "stable", "spectral_radius", *figures]
-    cols += [c for c in ANALYSIS_METRICS if metrics["cases"] and c in metrics["cases"][0]]
+    if metrics["cases"] and "gain_margin_db" in metrics["cases"][0]:  # the loop analysis ran
+        from .analysis import ANALYSIS_METRICS
+
+        cols += [c for c in ANALYSIS_METRICS if c in metrics["cases"][0]]
     with path.open("w", newline="") as fh:
         wr = csv.writer(fh)
         wr.writerow(cols)
@@ -237,6 +320,38 @@ def write_design(
     return rec
 
 
+def pes_arrays(output: RunOutput) -> dict[str, Any]:
+    """The arrays of ``pes.npz``: the kept signals, compact (float32), and what indexes them.
+
+    ``pes`` [track] (cases kept, seeds kept, N) from t = 0 with ``case_index`` (rows of
+    ``labels``) and ``seed_index`` (rows of ``seeds``); ``control`` [A] (..., N, r) only when
+    asked for; ``control_window`` [A] (n, r): the nominal case's first seed from sample
+    ``control_window_start`` over the report's revolutions (what the report draws).  The
+    figures are computed from the float64 PES before it is rounded to float32.
+    """
+    res = output.result
+    ev = output.evaluation
+    C, S = len(res.labels), res.pes.shape[1]
+    cases = ev.kept_cases if ev is not None else list(range(C))
+    seeds = ev.kept_seeds if ev is not None else list(range(S))
+    arrays: dict[str, Any] = {
+        "pes": np.asarray(res.pes, np.float32),
+        "case_index": np.array(cases, dtype=int),
+        "seed_index": np.array(seeds, dtype=int),
+        "labels": np.array(res.labels),
+        "sample_time": res.sample_time,
+        "seeds": np.array(output.metrics["seeds"], dtype=int),
+        "stable": res.stable,
+        "hold_segments": np.array(output.controller.hold.segments),
+    }
+    if res.control is not None:
+        arrays["control"] = np.asarray(res.control, np.float32)
+    if ev is not None and ev.control_window is not None:
+        arrays["control_window"] = ev.control_window
+        arrays["control_window_start"] = ev.window_start
+    return arrays
+
+
 def write_run(
     output: RunOutput,
     out_dir: Path,
@@ -246,23 +361,12 @@ def write_run(
 ) -> Path:
     """Write a complete run folder atomically (results.py); ``report(tmp_dir)`` adds figures."""
     cfg = output.config
-    res = output.result
     with atomic_directory(out_dir, force) as tmp:
         (tmp / "config.yaml").write_text(yaml.safe_dump(cfg.resolved(), sort_keys=False))
         write_json(tmp / "metrics.json", output.metrics)
         _metrics_csv(tmp / "metrics.csv", output.metrics)
         write_design(tmp, output.controller, cfg.plants, output.loops)
-        arrays: dict[str, Any] = {
-            "pes": res.pes,
-            "labels": np.array(res.labels),
-            "sample_time": res.sample_time,
-            "seeds": np.array(output.metrics["seeds"], dtype=int),
-            "stable": res.stable,
-        }
-        if res.control is not None:
-            arrays["control"] = res.control.astype(np.float32)
-            arrays["hold_segments"] = np.array(output.controller.hold.segments)
-        np.savez(tmp / "pes.npz", **arrays)
+        np.savez(tmp / "pes.npz", **pes_arrays(output))
         if output.analysis is not None:
             output.analysis.write(tmp)
         if report is not None:

@@ -336,10 +336,18 @@ def test_run_analysis_metrics_and_roundtrip(tmp_path):
     an.write(tmp_path)
     back = RunAnalysis.read(tmp_path)
     assert back.labels == an.labels and back.nominal == an.nominal
-    for a, b in zip(an.cases, back.cases, strict=True):
+    # Stored compactly for plots: complex64 responses, P_i and PSDs of the nominal case only.
+    for i, (a, b) in enumerate(zip(an.cases, back.cases, strict=True)):
         assert a.margins == b.margins
-        np.testing.assert_array_equal(a.open_loop, b.open_loop)
-        np.testing.assert_allclose(a.position, b.position, rtol=1e-6)
+        np.testing.assert_allclose(a.open_loop, b.open_loop, rtol=1e-6)
+        if i == an.nominal:
+            np.testing.assert_allclose(a.position, b.position, rtol=1e-6)
+        else:
+            assert b.position.shape == (0, a.frequency_hz.size)
+    nom = an.nominal
+    np.testing.assert_allclose(back.psd_pes[nom], an.psd_pes[nom], rtol=1e-6)
+    np.testing.assert_allclose(back.psd_nrpe[nom], an.psd_nrpe[nom], rtol=1e-6)
+    assert np.all(np.isnan(np.delete(back.psd_pes, nom, axis=0)))
     np.testing.assert_array_equal(back.psd_sources, an.psd_sources)
 
 

@@ -212,6 +212,7 @@ def test_same_config_and_seed_give_bit_identical_metrics(base_run, work):
             "--out",
             str(out),
             "--no-report",
+            "--margins",  # the loop analysis's figures too, as in the report's run
         ],
         capture_output=True,
         text=True,

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigError
+from ..limits import order_problem, rate_problem, segments_problem
 
 __all__ = ["HoldSchedule", "Controller", "tf_to_ss"]
 
@@ -42,6 +43,9 @@ class HoldSchedule:
         seg = tuple(float(s) for s in self.segments)
         if not seg:
             raise ConfigError("a hold schedule needs at least one segment")
+        too_many = segments_problem(len(seg))
+        if too_many is not None:
+            raise ConfigError(too_many)
         if any(s <= 0.0 for s in seg):
             raise ConfigError(f"hold segments must be > 0 (fractions of Ts), got {list(seg)}")
         total = sum(seg)
@@ -124,6 +128,9 @@ class Controller:
         object.__setattr__(self, "hold", holds[0])
         A = np.atleast_2d(np.asarray(self.A, dtype=float))
         n = A.shape[0] if A.size else 0
+        too_big = order_problem(n)
+        if too_big is not None:
+            raise ConfigError(too_big)
         A = A.reshape(n, n)
         B = np.asarray(self.B, dtype=float).reshape(n, 1)
         r = sum(h.count for h in holds)
@@ -197,6 +204,9 @@ class Controller:
             raise ConfigError(
                 f"rate multiple of a stage must be an integer >= 1, got {rate_multiple}"
             )
+        too_fast = rate_problem(m)
+        if too_fast is not None:  # before the m sub-periods are lifted
+            raise ConfigError(too_fast)
         A2 = np.atleast_2d(np.asarray(A2, float))
         n2 = A2.shape[0]
         B2 = np.asarray(B2, float).reshape(n2, 1)

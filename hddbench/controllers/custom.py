@@ -39,9 +39,17 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_serializer, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from ..errors import ConfigError
+from ..limits import order_problem, rate_problem, segments_problem
 from ..plants import PlantSet
 from .base import Controller, HoldSchedule, tf_to_ss
 from .baseline import series_state_space
@@ -100,6 +108,12 @@ class LinearSection(BaseModel):
             raise ValueError("give num/den or A, B, C, D")
         if ss and self.D is None:
             raise ValueError("a state space needs at least D (and A, B, C when it has states)")
+        order = len(self.den or []) - 1 if tf else len(np.atleast_2d(self.A)) if self.A else 0
+        problem = order_problem(order)
+        if problem is None and self.hold_segments is not None:
+            problem = segments_problem(len(self.hold_segments))
+        if problem is not None:  # before any matrix is built
+            raise ValueError(problem)
         if tf:
             tf_to_ss(self.num or [], self.den or [])  # raises on an improper or zero denominator
         return self
@@ -188,6 +202,14 @@ class Stage2(BaseModel):
             return [LinearSection(file=self.file, variables=self.variables)]
         assert self.sections is not None
         return list(self.sections)
+
+    @field_validator("rate_multiple")
+    @classmethod
+    def _rate_within_limit(cls, value: int) -> int:
+        problem = rate_problem(value)
+        if problem is not None:
+            raise ValueError(problem)
+        return value
 
 
 class ActuatorStages(BaseModel):

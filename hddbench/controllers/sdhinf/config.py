@@ -116,7 +116,7 @@ class SdhinfConfig(BaseModel):
         "after-hold", description="actuator delay, or computation delay (penalties see it)"
     )
     # lifting and synthesis
-    cells: int = Field(32, ge=1, le=256, description="Nf hold/w cells per period")
+    cells: int = Field(32, ge=1, description="Nf hold/w cells per period (at most 128)")
     gamma_factor: float = Field(1.02, ge=1.0, description="design gamma / gamma_opt")
     gamma_rtol: float = Field(1e-4, gt=0, lt=0.1, description="bisection tolerance (relative)")
     minreal_tol: float = Field(
@@ -130,6 +130,16 @@ class SdhinfConfig(BaseModel):
     )
     min_segment: float = Field(0.05, gt=0, lt=1, description="shortest segment [Ts]")
     table: bool = Field(True, description="tabulate every standard implementation in info")
+
+    @field_validator("cells")
+    @classmethod
+    def _cells_within_limit(cls, value: int) -> int:
+        from ...limits import cells_problem
+
+        problem = cells_problem(value)
+        if problem is not None:
+            raise ValueError(problem)
+        return value
 
     @field_validator("implementation")
     @classmethod
