@@ -506,6 +506,9 @@ def sweep(
     plots: bool = typer.Option(True, "--plots/--no-plots", help="write figures/"),
     revolutions: int | None = typer.Option(None, "--revolutions", min=1, help="override"),
     seeds: int | None = typer.Option(None, "--seeds", min=1, help="number of seeds (override)"),
+    max_memory: str | None = typer.Option(
+        None, "--max-memory", help="refuse sweeps estimated above this (default: half the RAM)"
+    ),
 ) -> None:
     """Robustness sweep: the experiment's controller on every perturbed plant of --perturb."""
     from .seek.config import is_seek_experiment
@@ -535,6 +538,7 @@ def sweep(
         seeds=seeds,
         console=console,
         err_console=err_console,
+        max_memory=max_memory,
     )
 
 

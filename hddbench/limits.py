@@ -44,6 +44,7 @@ __all__ = [
     "stream_plan",
     "estimate_run_memory",
     "check_memory",
+    "estimate_sweep_memory",
     "size_problem",
     "order_problem",
     "segments_problem",
@@ -282,6 +283,27 @@ def estimate_run_memory(size: RunSize) -> MemoryEstimate:
     return MemoryEstimate(size, plan, parts)
 
 
+def estimate_sweep_memory(size: RunSize, chunk_size: int, processes: int = 1) -> MemoryEstimate:
+    """Peak memory of a sweep: every seed's inputs, and one chunk of cases per process.
+
+    A sweep simulates each chunk (``chunk_size`` cases) with every seed in one batch and keeps
+    only figures; with the ``processes`` executor each worker holds the inputs and a chunk.
+    """
+    n, nw, T = max(size.loop_order, 1), size.inputs, size.torque_per_sample
+    S, N = max(size.seeds, 1), size.samples
+    chunk = min(max(chunk_size, 1), max(size.cases, 1))
+    per_case = _per_case_group_bytes(size, S) + 8.0 * S * N  # the PES and its masked copy
+    workers = max(1, processes)
+    parts = {
+        "base": float(BASE_BYTES) * workers,
+        "disturbances": 8.0 * S * N * ((T + 3) + nw + 2) + 8.0 * S * N * nw * (workers - 1),
+        "simulation": workers * chunk * per_case,
+        "reduction": 8.0 * N * 4 * workers,
+        "loops": 8.0 * chunk * workers * (n * n + n * nw),
+    }
+    return MemoryEstimate(size, StreamPlan(chunk, S), parts)
+
+
 def check_memory(estimate: MemoryEstimate, limit: int, what: str = "this run") -> None:
     """Refuse (:class:`MemoryLimitError`) when ``estimate`` exceeds ``limit`` [bytes].
 
@@ -290,11 +312,15 @@ def check_memory(estimate: MemoryEstimate, limit: int, what: str = "this run") -
     if estimate.total <= limit:
         return
     s = estimate.size
-    advice = ["fewer cases (--cases)", "seeds (--seeds)", "revolutions (--revolutions)"]
-    if s.keep != "nominal":
-        advice.append("--signals nominal")
-    if s.keep_control:
-        advice.append("no --control")
+    if what == "this sweep":
+        advice = ["a smaller --perturb grid", "fewer seeds (--seeds)",
+                  "revolutions (--revolutions)", "a smaller --chunk-size"]
+    else:
+        advice = ["fewer cases (--cases)", "seeds (--seeds)", "revolutions (--revolutions)"]
+        if s.keep != "nominal":
+            advice.append("--signals nominal")
+        if s.keep_control:
+            advice.append("no --control")
     raise MemoryLimitError(
         f"{what} needs about {format_bytes(estimate.total)} ({estimate.describe()}); the limit "
         f"is {format_bytes(limit)}; use {', '.join(advice)} or raise --max-memory"

@@ -86,6 +86,16 @@ def test_cli_refuses_with_exit_2_and_one_line(tmp_path):
     assert not out.exists()
 
 
+def test_sweep_refuses_with_the_estimate(tmp_path):
+    out = tmp_path / "sweep"
+    res = runner.invoke(app, ["sweep", str(CI_DEMO), "--perturb", "loop_gain=0.8:1.2:5",
+                              "--out", str(out), "--max-memory", "100MiB", "--seeds", "50",
+                              "--revolutions", "1000"])
+    assert res.exit_code == 2, res.output
+    assert "this sweep needs about" in res.output and "--chunk-size" in res.output
+    assert not out.exists()
+
+
 def test_plan_depends_on_size_only_and_keeps_small_runs_in_one_batch():
     """The demo and the CI runs simulate every case and seed in one batch (their old bits)."""
     from hddbench.run import run_size

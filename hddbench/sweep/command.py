@@ -52,15 +52,26 @@ def print_summary(output: SweepOutput, console: Console, err_console: Console) -
 def run_sweep_command(experiment: Path, perturb: str, *, out: Path | None, executor: str,
                       address: str | None, workers: int | None, timeout_s: float, chunk_size: int,
                       resume: bool, force: bool, plots: bool, revolutions: int | None,
-                      seeds: int | None, console: Console, err_console: Console) -> None:
+                      seeds: int | None, console: Console, err_console: Console,
+                      max_memory: str | None = None) -> None:
     """The body of ``hddbench sweep`` (errors propagate to the CLI's ``user_errors``)."""
+    import dataclasses
+    import os
+
     import typer
 
     from ..config import load_experiment
+    from ..limits import check_memory, estimate_sweep_memory, resolve_memory_limit
+    from ..run import run_size
 
     spec = load_perturbation(perturb)
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     plan = plan_sweep(cfg, spec, chunk_size)
+    size = run_size(cfg, keep="nominal", analyse=False)
+    processes = (workers or os.cpu_count() or 1) if executor == "processes" else 1
+    size = dataclasses.replace(size, cases=len(plan.cases))
+    check_memory(estimate_sweep_memory(size, chunk_size, processes),
+                 resolve_memory_limit(max_memory), "this sweep")
     from ..output_folders import default_folder
 
     out_dir = out or default_folder(cfg.name, suffix="-sweep", source=cfg.source, key="name")
