@@ -458,7 +458,7 @@ def rebuild_report(run_dir: Path) -> Path:
     """
     run_dir = Path(run_dir)
     read_run(run_dir)
-    if not all((run_dir / f).exists() for f in ("analysis.npz", "analysis.json")):
+    if not any((run_dir / f).exists() for f in ("analysis.npz", "analysis.json")):
         raise ResultsError(
             f"{run_dir} was written without the loop analysis (simulate --no-report); re-run "
             "it without --no-report, or with --margins, to make a report"

@@ -75,7 +75,7 @@ def test_api_run_equals_cli_bit_for_bit(tmp_path):
     out = tmp_path / "cli"
     env = {**os.environ, "PYTHONPATH": str(REPO), "MPLBACKEND": "Agg"}
     cmd = [sys.executable, "-m", "hddbench", "simulate", str(DEMO), "--out", str(out),
-           "--revolutions", "30", "--cases", "0-5", "--no-report"]
+           "--revolutions", "30", "--cases", "0-5", "--no-report", "--margins"]
     res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     cli = json.loads((out / "metrics.json").read_text())
