@@ -15,8 +15,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from .errors import ConfigError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -45,9 +43,8 @@ def run_data(run: Run) -> RunData:
     ConfigError
         The run has no loop analysis (it was evaluated with ``analyse=False``).
     """
-    from .metrics import PERCENT_PER_TRACK
-    from .report import RunData
-    from .run import design_record
+    from .report import RunData, nominal_signals
+    from .run import design_record, pes_arrays
 
     out = run.output
     if out.analysis is None:
@@ -55,18 +52,12 @@ def run_data(run: Run) -> RunData:
             "figures need the loop analysis: evaluate (or run) with analyse=True",
             "hddbench.figures",
         )
-    result = out.result
     nominal = out.analysis.nominal
 
     class _InMemory(RunData):
         def nominal_series(self) -> dict[str, Any]:
-            pes = np.asarray(result.pes[nominal, 0], float) * PERCENT_PER_TRACK
-            control = (
-                None
-                if result.control is None  # stored as float32 in pes.npz: drawn the same
-                else result.control[nominal, 0].astype(np.float32).astype(float)
-            )
-            return {"pes": pes, "control": control}
+            # the arrays pes.npz would hold (float32): drawn the same as from the folder
+            return nominal_signals(pes_arrays(out), nominal)
 
     cfg = out.config
     return _InMemory(

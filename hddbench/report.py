@@ -79,24 +79,32 @@ class RunData:
 
     def nominal_series(self) -> dict[str, Any]:
         """PES [%TP] and control [A] of the nominal case, first seed, from ``pes.npz``."""
-        nom = self.analysis.nominal
         try:
             with np.load(self.folder / "pes.npz") as z:
-                # Rows of the kept signals (run.pes_arrays); folders before them keep all.
-                rows = list(z["case_index"]) if "case_index" in z.files else None
-                row = rows.index(nom) if rows is not None else nom
-                pes = np.asarray(z["pes"][row, 0], float) * PERCENT_PER_TRACK
-                control = None
-                if "control" in z.files:
-                    control = np.asarray(z["control"][row, 0], float)
-                elif "control_window" in z.files:  # the nominal case over the report's window
-                    win = np.asarray(z["control_window"], float)
-                    a = int(z["control_window_start"])
-                    control = np.full((pes.size, win.shape[-1]), np.nan)
-                    control[a : a + win.shape[0]] = win
+                return nominal_signals(z, self.analysis.nominal)
         except (OSError, ValueError, KeyError) as exc:
             raise ResultsError(f"{self.folder}/pes.npz: cannot read ({exc})") from None
-        return {"pes": pes, "control": control}
+
+
+def nominal_signals(z: Any, nominal: int) -> dict[str, Any]:
+    """PES [%TP] and control [A] (N, r) of case ``nominal``, first kept seed, from the arrays
+    of ``pes.npz`` (:func:`hddbench.run.pes_arrays`; a mapping or an open ``NpzFile``).
+
+    The control is the stored one, else the report's window of it (NaN outside), else None.
+    """
+    files = set(z.files) if hasattr(z, "files") else set(z)
+    # Rows of the kept signals (run.pes_arrays); folders before them keep every case.
+    row = list(z["case_index"]).index(nominal) if "case_index" in files else nominal
+    pes = np.asarray(z["pes"][row, 0], float) * PERCENT_PER_TRACK
+    control = None
+    if "control" in files:
+        control = np.asarray(z["control"][row, 0], float)
+    elif "control_window" in files:  # the nominal case over the report's window
+        win = np.asarray(z["control_window"], float)
+        a = int(z["control_window_start"])
+        control = np.full((pes.size, win.shape[-1]), np.nan)
+        control[a : a + win.shape[0]] = win
+    return {"pes": pes, "control": control}
 
 
 def load_run_data(folder: Path, run_info: dict[str, Any] | None = None) -> RunData:

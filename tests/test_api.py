@@ -319,7 +319,8 @@ def test_import_is_lazy():
 # ------------------------------------------------------------------------------ figures
 def test_figures_are_the_report_figures(tmp_path):
     """Each figure function draws the report's PNG without files: the same bytes, except the
-    intersample curve of `sensitivity`, which analysis.npz stores as complex64."""
+    frequency responses of `sensitivity` and `bode_open_loop`, which analysis.npz stores as
+    complex64 (a few pixels)."""
     import matplotlib.pyplot as plt
     from matplotlib.figure import Figure
 
@@ -336,7 +337,7 @@ def test_figures_are_the_report_figures(tmp_path):
         assert isinstance(fig, Figure)
         fig.savefig(tmp_path / f"{name}.png", dpi=110)
         ours, report = tmp_path / f"{name}.png", tmp_path / "run" / f"{name}.png"
-        if name == "sensitivity":
+        if name in ("sensitivity", "bode_open_loop"):
             a, b = plt.imread(ours), plt.imread(report)
             assert a.shape == b.shape and np.mean(np.any(a != b, axis=-1)) < 1e-3
         else:
