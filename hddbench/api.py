@@ -404,7 +404,8 @@ def run_config(
         ``progress(done, total)`` while simulating.
     keep, keep_control : str, bool
         Signals kept (float32) for the run folder: ``"nominal"``, ``"first-seed"`` (default)
-        or ``"all-seeds"`` PES rows, and the control input too (:func:`hddbench.run.run_experiment`).
+        or ``"all-seeds"`` PES rows, and the control input too
+        (:func:`hddbench.run.run_experiment`).
     max_memory : int or str, optional
         Refuse the run when its estimated peak memory exceeds this (bytes or ``"8GiB"``;
         default half the machine's RAM), before any work.
