@@ -374,3 +374,16 @@ def test_problem_size_backstops_for_python_callers():
         HoldSchedule.uniform(5000)
     with pytest.raises(ConfigError, match="controller order 3000 is above the limit"):
         Controller.single_rate(np.eye(3000) * 0.5, np.ones(3000), np.ones(3000), [0.0], 1e-4)
+
+
+def test_report_from_a_nominal_only_folder(tmp_path):
+    """`--signals nominal` keeps one PES row (what the report draws) and still reports."""
+    out = tmp_path / "run"
+    res = runner.invoke(app, ["simulate", str(DEMO), "--out", str(out), "--revolutions", "20",
+                              "--cases", "0-3", "--signals", "nominal"])
+    assert res.exit_code == 0, res.output
+    with np.load(out / "pes.npz") as z:
+        assert z["pes"].shape == (1, 1, 20 * 220) and list(z["case_index"]) == [0]
+    (out / "pes_time.png").unlink()
+    assert runner.invoke(app, ["report", str(out)]).exit_code == 0
+    assert (out / "pes_time.png").exists()
