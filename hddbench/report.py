@@ -506,6 +506,17 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
 
     if not run_dirs:
         raise ResultsError("compare needs at least one run folder")
+    problems = {_problem_of(Path(d)) if (Path(d) / "metrics.json").exists() else None
+                for d in run_dirs}
+    if problems != {None}:
+        if len(problems) > 1:
+            raise ResultsError(
+                "cannot compare runs of different benchmark problems "
+                f"({', '.join(sorted(p or 'nss' for p in problems))})"
+            )
+        from .problems.ieej_ds.report import compare_ieej_runs
+
+        return compare_ieej_runs([Path(d) for d in run_dirs], Path(out_dir), force)
     runs = []
     for d in run_dirs:
         run = read_run(Path(d), RUN_INPUTS)

@@ -326,3 +326,38 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, case):
     assert "Traceback" not in text and len(text.splitlines()) == 1, text
     assert expected in text, text
     assert not (tmp_path / "run").exists()
+
+
+# ------------------------------------------------------------------------ run folder, report
+def test_run_folder_report_and_compare(tmp_path):
+    ci = REPO / "configs" / "experiments" / "ci" / "ieej-ds-example.yaml"
+    run_a = tmp_path / "a"
+    res = runner.invoke(app, ["simulate", str(ci), "--out", str(run_a), "--cases", "1,8"])
+    assert res.exit_code == 0, res.output
+    from hddbench.problems.ieej_ds.report import IEEJ_REPORT_FILES
+
+    for name in IEEJ_REPORT_FILES:
+        assert (run_a / name).stat().st_size > 0, name
+    metrics = yaml.safe_load((run_a / "metrics.json").read_text())
+    assert metrics["problem"] == "ieej-ds" and [c["model"] for c in metrics["cases"]] == [2, 9]
+    assert metrics["cases"][0]["phase_margin_deg"] > 40.0  # the loop analysis is in metrics
+    report = (run_a / "report.md").read_text()
+    assert "3σ(yc) [%TW]" in report and "c2 RT g+0%" in report
+    header = (run_a / "metrics.csv").read_text().splitlines()[0]
+    assert "yc_3sigma" in header and "ycp_max_abs" in header
+    # the report rebuilds from the stored files alone
+    res = runner.invoke(app, ["report", str(run_a)])
+    assert res.exit_code == 0, res.output
+    seeded = _write(tmp_path, "seeded.yaml", "name: ieej-ds\nmode: seeded\n")
+    exp = _write(tmp_path, "e.yaml", f"name: seeded\nplant: ieej-ds\ndisturbances: {seeded}\n"
+                 f"controller: {CONTROLLER}\nsimulation: {{revolutions: 16, seeds: 2}}\n")
+    run_b = tmp_path / "b"
+    res = runner.invoke(app, ["simulate", str(exp), "--out", str(run_b), "--cases", "1,8"])
+    assert res.exit_code == 0, res.output
+    mb = yaml.safe_load((run_b / "metrics.json").read_text())
+    assert mb["seeds"] == [0, 1] and "yc_3sigma_std" in mb["cases"][0]
+    assert mb["window"]["rule"] == "exact" and mb["window"]["fast_samples"] == 4 * 8400
+    res = runner.invoke(app, ["compare", str(run_a), str(run_b), "--out", str(tmp_path / "c")])
+    assert res.exit_code == 0, res.output
+    table = (tmp_path / "c" / "compare.md").read_text()
+    assert "yc_3sigma mean [%TW]" in table and "| a |" in table and "| b |" in table

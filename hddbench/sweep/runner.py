@@ -119,6 +119,12 @@ def plan_sweep(cfg: RunConfig, spec: PerturbationSpec,
 
     if chunk_size < 1:
         raise ConfigError(f"--chunk-size {chunk_size}: must be >= 1", "--chunk-size")
+    if cfg.plants.problem != "nss" or getattr(cfg.disturbances, "name", "nss") == "ieej-ds":
+        raise ConfigError(
+            f"sweeps perturb the NSS benchmark's modal plants with its disturbances; experiment "
+            f"'{cfg.name}' is of the '{cfg.plants.problem}' problem, which sweep does not run",
+            cfg.source, "plant",
+        )
     cases = tuple(expand_cases(spec, cfg.plants))
     plan = SweepPlan(cfg, spec, cases, int(chunk_size), "")
     return SweepPlan(cfg, spec, cases, int(chunk_size), config_hash(plan.resolved()))

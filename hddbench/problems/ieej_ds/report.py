@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from .analysis import IeejAnalysis
 
-__all__ = ["IEEJ_REPORT_FILES", "write_ieej_report"]
+__all__ = ["IEEJ_REPORT_FILES", "write_ieej_report", "compare_ieej_runs"]
 
 IEEJ_REPORT_FILES = (
     "report.md", "yc_spectrum.png", "ycp_spectrum.png", "disturbance_spectrum.png",
@@ -239,3 +239,101 @@ def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
     figs.append(("sensitivity.png", "S and T at the samples; intersample gain on the fast grid"))
     (folder / "report.md").write_text(_markdown(run, config, metrics, an, figs))
     return folder / "report.md"
+
+
+_COMPARE = (("yc_3sigma", "mean"), ("yc_3sigma", "worst"), ("ycp_max_abs", "mean"),
+            ("ycp_max_abs", "worst"), ("e_nrpe_3sigma", "mean"), ("e_rpe_pp", "mean"))
+_COMPARE_NOMINAL = ("gain_margin_db", "phase_margin_deg", "crossover_hz", "max_sensitivity_db")
+
+
+def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Path:
+    """``compare.md``, ``compare.csv`` and overlay plots of several IEEJ runs (stored files only).
+
+    Raises
+    ------
+    ResultsError
+        A folder is not a complete IEEJ run, or ``out_dir`` exists without ``force``.
+    """
+    import csv
+
+    import yaml
+
+    from ... import plots
+    from ...metrics import METRICS
+    from ...results import atomic_directory, read_json, read_run
+
+    runs = []
+    for d in run_dirs:
+        d = Path(d)
+        run = read_run(d, ("run.json", "config.yaml", "metrics.json", "design.json",
+                           "analysis.npz", "analysis.json"))
+        config = yaml.safe_load((d / "config.yaml").read_text()) or {}
+        runs.append((d, run, config, read_json(d / "metrics.json"), read_json(d / "design.json"),
+                     IeejAnalysis.read(d)))
+    folders = [r[0].name for r in runs]
+    names = [n if folders.count(n) == 1 else f"{n} ({i + 1})" for i, n in enumerate(folders)]
+    head = ["run", "controller", "config hash", "stable"]
+    head += [f"{m} {agg} [{METRICS[m].unit}]" for m, agg in _COMPARE]
+    head += [f"{m} nominal [{METRICS[m].unit}]" for m in _COMPARE_NOMINAL]
+    rows = []
+    for name, (_, run, _, metrics, design, an) in zip(names, runs, strict=True):
+        s = metrics["summary"]
+        nomc = metrics["cases"][an.nominal]
+        rows.append([name, design.get("name", "?"), run.get("config_hash", "?"),
+                     f"{s.get('stable_cases')}/{len(metrics['cases'])}"]
+                    + [s[agg].get(m) for m, agg in _COMPARE]
+                    + [nomc.get(m) for m in _COMPARE_NOMINAL])
+    with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
+        with (tmp / "compare.csv").open("w", newline="") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(head)
+            for row in rows:
+                wr.writerow(["" if v is None else v for v in row])
+        first = runs[0][5]
+        nyq = 0.5 / first.sample_time
+        plots.plot_compare_sensitivity(tmp / "compare_sensitivity.png", [
+            (n, r[5].cases[r[5].nominal].frequency_hz, r[5].cases[r[5].nominal].open_loop)
+            for n, r in zip(names, runs, strict=True)], nyq)
+        plt = _plt()
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+        width = 0.8 / max(len(runs), 1)
+        for i, (n, r) in enumerate(zip(names, runs, strict=True)):
+            cases = r[3]["cases"]
+            x = np.arange(len(cases)) + i * width
+            a1.bar(x, [np.nan if c.get("yc_3sigma") is None else c["yc_3sigma"] for c in cases],
+                   width, label=n)
+            a2.bar(x, [np.nan if c.get("ycp_max_abs") is None else c["ycp_max_abs"]
+                       for c in cases], width, label=n)
+        a1.set_ylabel("3σ(yc) [%TW]")
+        a2.set_ylabel("max|ycp| [nm]")
+        for a in (a1, a2):
+            a.set_xlabel("case (index)")
+            a.legend(fontsize=8)
+            a.grid(True, axis="y", alpha=0.3)
+        _save(fig, tmp / "compare_cases.png")
+        fig, ax = plt.subplots(figsize=(9, 4.5))
+        for n, r in zip(names, runs, strict=True):
+            an = r[5]
+            c = an.spectrum_yc[an.nominal]
+            ok = np.isfinite(c)
+            ax.semilogx(an.spectrum_hz[ok], c[ok], lw=0.8, label=n)
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel("20 log10 |FFT| [dB, m]")
+        ax.set_title("yc of each run's nominal case (max over log bands)")
+        ax.legend(fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+        _save(fig, tmp / "compare_yc_spectrum.png")
+        md_rows = [[str(v) for v in row[:4]] + [_fmt(v) for v in row[4:]] for row in rows]
+        md_head = [h.replace("|", "\\|") for h in head]
+        listing = "\n".join(f"- **{n}**: `{r[0]}` ({r[2].get('name', '?')})"
+                            for n, r in zip(names, runs, strict=True))
+        (tmp / "compare.md").write_text(
+            "# hddbench comparison (IEEJ dual-stage benchmark)\n\n" + listing + "\n\n"
+            + _table(md_head, md_rows) + "\n\n"
+            "Mean and worst over each run's stable cases; *nominal* is case 2 (RT, PZT gain 1); "
+            "loop figures of the sum of both paths, broken at the sampler.\n\n"
+            "![S and T, nominal case](compare_sensitivity.png)\n\n"
+            "![per-case 3σ(yc) and max|ycp|](compare_cases.png)\n\n"
+            "![yc spectrum, nominal case](compare_yc_spectrum.png)\n"
+        )
+    return Path(out_dir) / "compare.md"
