@@ -332,7 +332,9 @@ class Run:
         return write_run(out, Path(folder), force=force, report=writer if want else None)
 
 
-def metrics_table(metrics: dict[str, Any], title: str) -> Any:
+def metrics_table(
+    metrics: dict[str, Any], title: str, columns: Sequence[str] | None = None
+) -> Any:
     """The cases, mean and worst of ``metrics`` as a ``rich.table.Table`` (figures in %TP).
 
     Parameters
@@ -341,6 +343,8 @@ def metrics_table(metrics: dict[str, Any], title: str) -> Any:
         What ``metrics.json`` holds (:attr:`Run.metrics`).
     title : str
         Table title.
+    columns : sequence of str, optional
+        Which of the figures to show (default all).
 
     Returns
     -------
@@ -350,15 +354,17 @@ def metrics_table(metrics: dict[str, Any], title: str) -> Any:
     from rich.table import Table
 
     figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
-    columns = (TABLE_COLUMNS if figures is None
-               else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures])
+    shown = (TABLE_COLUMNS if figures is None
+             else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures])
+    if columns is not None:
+        shown = [(k, h) for k, h in shown if k in columns]
     caption = "all figures in %TP" if figures is None else None
     t = Table(title=title, caption=caption)
     t.add_column("case")
     t.add_column("stable")
-    for _, head in columns:
+    for _, head in shown:
         t.add_column(head, justify="right")
-    cols = [k for k, _ in columns]
+    cols = [k for k, _ in shown]
     for c in metrics["cases"]:
         t.add_row(c["label"], _fmt(c["stable"]), *(_fmt(c.get(k)) for k in cols))
     s = metrics["summary"]

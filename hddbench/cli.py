@@ -66,11 +66,14 @@ def _fmt(v: Any, digits: int = 3) -> str:
     return str(v)
 
 
-def print_metrics_table(metrics: dict[str, Any], title: str) -> None:
-    """Cases, mean and worst as a table (the table of :meth:`hddbench.Run.table`)."""
+def print_metrics_table(
+    metrics: dict[str, Any], title: str, cols: tuple[str, ...] | None = None
+) -> None:
+    """Cases, mean and worst as a table (the table of :meth:`hddbench.Run.table`; ``cols``:
+    which figures, default all)."""
     from .api import metrics_table
 
-    console.print(metrics_table(metrics, title))
+    console.print(metrics_table(metrics, title, cols))
     s = metrics["summary"]
     if s["unstable_cases"]:
         err_console.print(
@@ -178,6 +181,41 @@ def simulate(
         f"{cfg.simulation.seeds} seed(s), {result.elapsed_s:.2f} s)",
     )
     console.print(f"wrote {out_dir}")
+
+
+@app.command()
+@user_errors
+def predict(
+    experiment: Path = typer.Argument(..., help="experiment YAML"),
+    revolutions: int | None = typer.Option(None, "--revolutions", min=1, help="override"),
+    seeds: int | None = typer.Option(None, "--seeds", min=1, help="number of seeds (override)"),
+    cases: str | None = typer.Option(None, "--cases", help="e.g. 0,3,7-9 or m01"),
+    phases: str = typer.Option(
+        "seeds", "--phases", help="RRO phases: seeds (those the run's seeds draw) | random"
+    ),
+    json_out: Path | None = typer.Option(None, "--json", help="also write the figures here"),
+) -> None:
+    """Expected NRPE 3σ, RPEpp, PES 3σ and position 3σ of every case, without simulating."""
+    from .config import load_experiment
+    from .predict import PREDICTED_METRICS, predict_experiment
+
+    cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
+    if cases:
+        cfg = cfg.with_cases(cases)
+    pred = predict_experiment(cfg, phases=phases)
+    print_metrics_table(
+        pred.metrics,
+        f"{cfg.name}: predicted ({cfg.simulation.revolutions} revolutions, RRO phases "
+        f"{'of seeds ' + str(pred.metrics['seeds']) if phases == 'seeds' else 'random'}, "
+        f"{pred.elapsed_s * 1e3:.0f} ms)",
+        PREDICTED_METRICS,
+    )
+    if json_out is not None:
+        from .results import write_json
+
+        json_out.parent.mkdir(parents=True, exist_ok=True)
+        write_json(json_out, pred.metrics)
+        console.print(f"wrote {json_out}")
 
 
 @app.command()

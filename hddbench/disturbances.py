@@ -36,6 +36,8 @@ __all__ = [
     "DisturbanceSequences",
     "NSS_FLUTTER_MODES",
     "rro_sequence",
+    "flutter_filter",
+    "rro_phases",
     "generate",
     "load_replay",
     "SOURCES",
@@ -156,21 +158,37 @@ def _rng(spec: DisturbanceSpec, source: str, seed: int) -> np.random.Generator:
     return np.random.default_rng([spec.source_seeds[source], int(seed)])
 
 
+def flutter_filter(
+    mode: FlutterMode, sample_time: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(b, a)`` of one flutter mode's shaping filter at Ts (exact ZOH), for unit white input.
+
+    ``a_i 2 zeta_i w_i^2 / (s^2 + 2 zeta_i w_i s + w_i^2)`` with ``w_i = 2 pi f_i``; the output is
+    in track per unit of the drive sequence (module docstring).
+    """
+    from scipy.signal import cont2discrete
+
+    w = 2.0 * np.pi * mode.f_hz
+    num = [mode.amplitude * 2.0 * mode.zeta * w * w]
+    den = [1.0, 2.0 * mode.zeta * w, w * w]
+    numd, dend, _ = cont2discrete((num, den), sample_time, method="zoh")
+    return np.ravel(numd), np.asarray(dend, float)
+
+
+def rro_phases(spec: DisturbanceSpec, seed: int) -> NDArray[np.float64]:
+    """The RRO harmonics' phases [rad] of one run seed (uniform in [0, 2 pi), seeded)."""
+    return _rng(spec, "rro", seed).uniform(0.0, 2.0 * np.pi, len(spec.rro_amplitudes_track))
+
+
 def _flutter(
     spec: DisturbanceSpec, timing: Timing, n: int, seeds: Sequence[int]
 ) -> NDArray[np.float64]:
     # scipy.signal costs about a second to import: only runs with flutter load it.
-    from scipy.signal import cont2discrete, lfilter
+    from scipy.signal import lfilter
 
     Ts = timing.sample_time
     out = np.zeros((len(seeds), n))
-    coeffs = []
-    for mode in spec.flutter_modes:
-        w = 2.0 * np.pi * mode.f_hz
-        num = [mode.amplitude * 2.0 * mode.zeta * w * w]
-        den = [1.0, 2.0 * mode.zeta * w, w * w]
-        numd, dend, _ = cont2discrete((num, den), Ts, method="zoh")
-        coeffs.append((np.ravel(numd), dend))
+    coeffs = [flutter_filter(mode, Ts) for mode in spec.flutter_modes]
     # Mode i of a seed filters the i-th block of n draws of that seed's stream (drawn one mode
     # at a time: the same numbers as one (modes, n) draw, a ninth of the memory).
     for si, s in enumerate(seeds):
@@ -186,7 +204,7 @@ def _rro(
     k = np.arange(n)
     out = np.zeros((len(seeds), n))
     for si, s in enumerate(seeds):
-        phases = _rng(spec, "rro", s).uniform(0.0, 2.0 * np.pi, len(spec.rro_amplitudes_track))
+        phases = rro_phases(spec, s)
         for h, (amp, phi) in enumerate(zip(spec.rro_amplitudes_track, phases, strict=True), 1):
             out[si] += amp * np.sin(2.0 * np.pi * h * k / timing.sectors + phi)
     if spec.rro_use_sequence:
