@@ -582,6 +582,32 @@ def sweep(
 
 @app.command()
 @user_errors
+def tune(
+    experiment: Path = typer.Argument(..., help="experiment YAML (plants, disturbances, seeds)"),
+    vary: list[str] = typer.Option(
+        [], "--vary", help="KEY=LO:HI[:log], KEY a dotted path, e.g. controller.alpha.1=2:8"
+    ),
+    objective: str = typer.Option("nrpe_3sigma:mean", "--objective", help="METRIC[:mean|worst]"),
+    constraint: list[str] = typer.Option(
+        [], "--constraint", help="METRIC[:worst|mean]>=X or <=X, e.g. gain_margin_db:worst>=3"
+    ),
+    budget: int = typer.Option(200, "--budget", min=1, help="predictor evaluations"),
+    seed: int = typer.Option(0, "--seed", min=0, help="optimiser seed (same seed: same search)"),
+    candidates: int = typer.Option(3, "--candidates", min=1, help="best designs simulated"),
+    out: Path | None = typer.Option(None, "--out", help="folder (default results/<name>-tuned)"),
+    force: bool = typer.Option(False, "--force", help="replace an existing folder"),
+    report: bool = typer.Option(True, "--report/--no-report", help="the verified run's report"),
+) -> None:
+    """Tune numeric controller keys on the predictor under constraints; verify by simulation."""
+    from .tune.command import run_tune_command
+
+    run_tune_command(experiment, vary, objective, constraint, budget=budget, seed=seed,
+                     candidates=candidates, out=out, force=force, report=report,
+                     console=console, err_console=err_console)
+
+
+@app.command()
+@user_errors
 def report(
     run_dir: Path = typer.Argument(..., help="run folder written by `hddbench simulate`"),
 ) -> None:
