@@ -14,6 +14,7 @@ __all__ = ["ControllerKind", "controller_kind", "controller_kind_names"]
 _KINDS = {
     "discrete": ("hddbench.controllers.custom", "DiscreteConfig", "design"),
     "cra-pid": ("hddbench.controllers.cra_pid", "CraPidConfig", "design"),
+    "pid": ("hddbench.controllers.pid", "PidConfig", "design"),
     "sdhinf": ("hddbench.controllers.sdhinf", "SdhinfConfig", "design"),
 }
 

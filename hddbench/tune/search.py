@@ -5,8 +5,10 @@ the bounded boxes and non-smooth worst-case aggregates, and takes constraints as
 ``NonlinearConstraint`` with Lampinen's feasibility rules: a feasible candidate beats an
 infeasible one, two infeasible ones compare by violation).  The population includes the base
 config's own values (``x0``), so the search starts from the design it improves.  Candidates are
-points of the unit cube (:mod:`.space`); ``--budget`` caps the evaluations (the population is
-``popsize x d``, ``maxiter`` follows from the budget, and a callback stops at the cap).  Seeded
+points of the unit cube (:mod:`.space`); ``--budget`` sets the evaluations: the population is
+``popsize x d`` (``popsize`` = budget / (8 d) within [5, 15]), ``maxiter`` follows from the
+budget, and a callback stops the search at the first generation that reaches it (so a budget
+below one population is rounded up to the initial population and one generation).  Seeded
 and with deterministic evaluations, a re-run with the same ``--seed`` repeats the search exactly.
 
 The ``candidates`` best distinct feasible designs by prediction are then simulated by the normal
