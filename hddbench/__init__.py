@@ -32,13 +32,15 @@ _LAZY = {
     "SimulationError": "hddbench.errors",
     "ResultsError": "hddbench.errors",
 }
-#: ``hddbench.run`` is the module hddbench/run.py, callable as :func:`hddbench.api.run`
-_SUBMODULES = ("run", "controllers", "figures")
+#: ``hddbench.run`` / ``hddbench.predict`` are the modules hddbench/run.py / predict.py, callable
+#: as :func:`hddbench.api.run` / :func:`hddbench.api.predict`
+_SUBMODULES = ("run", "predict", "controllers", "figures")
 
 __all__ = [
     "__version__",
     "evaluate",
     "run",
+    "predict",
     "design",
     "save_design",
     "load_plant_set",
@@ -56,7 +58,7 @@ __all__ = [
 
 if TYPE_CHECKING:  # pragma: no cover
     __version__: str
-    from . import controllers, figures
+    from . import controllers, figures, predict
     from .api import Run, design, evaluate, load_plant_set, save_design
     from .controllers.base import Controller, HoldSchedule
     from .errors import ConfigError, DesignError, HddbenchError, ResultsError, SimulationError

@@ -510,6 +510,57 @@ def run(
     return run_config(cfg, analyse=analyse, progress=progress, max_memory=max_memory)
 
 
+def predict(
+    experiment: str | Path | dict[str, Any],
+    *,
+    revolutions: int | None = None,
+    seeds: int | None = None,
+    cases: Sequence[int] | str | None = None,
+    phases: str = "seeds",
+) -> Any:
+    """The expected figures of an experiment without simulating (``hddbench predict``).
+
+    Parameters
+    ----------
+    experiment : path or dict
+        As :func:`run`.
+    revolutions, seeds, cases
+        As :func:`run`.
+    phases : {"seeds", "random"}
+        RRO phases of the experiment's seeds, or the expectation over uniform phases.
+
+    Returns
+    -------
+    hddbench.predict.Prediction
+        ``metrics`` in the layout of a run's ``metrics.json`` (NRPE 3sigma, RPEpp, PES 3sigma,
+        position 3sigma [%TP]), ``cases``, ``elapsed_s``.
+
+    Examples
+    --------
+    >>> import hddbench
+    >>> p = hddbench.predict("configs/experiments/nss-v1-demo.yaml", cases=[0])
+    >>> 7.5 < p.metrics["cases"][0]["nrpe_3sigma"] < 8.7
+    True
+    """
+    from .config import experiment_from_dict, load_experiment
+    from .predict import predict_experiment
+
+    if isinstance(experiment, dict):
+        cfg = experiment_from_dict(experiment, "experiment", Path.cwd())
+    elif isinstance(experiment, (str, Path)):
+        cfg = load_experiment(Path(experiment))
+    else:
+        raise ConfigError(
+            f"an experiment is a YAML path or a mapping, got {type(experiment).__name__}",
+            "hddbench.predict()",
+        )
+    cfg = cfg.with_simulation(revolutions=revolutions, seeds=seeds)
+    spec = _cases_spec(cases)
+    if spec:
+        cfg = cfg.with_cases(spec)
+    return predict_experiment(cfg, phases=phases)
+
+
 def evaluate(
     controller: Any,
     plant: str | dict[str, Any] = "nss-v1",

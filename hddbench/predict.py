@@ -70,7 +70,9 @@ long simulation.  Unstable cases (spectral radius of F >= 1) get no figures, as 
 
 from __future__ import annotations
 
+import sys
 import time
+import types
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -638,3 +640,16 @@ def predict_experiment(
     metrics["phases"] = phases
     metrics["seeds"] = list(seeds) if phases == "seeds" else []
     return Prediction(metrics, cases, time.perf_counter() - t0)
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable: ``hddbench.predict(experiment, ...)`` is
+    :func:`hddbench.api.predict` (the package attribute is this submodule once imported)."""
+
+    def __call__(self, experiment: Any, **kwargs: Any) -> Any:
+        from .api import predict
+
+        return predict(experiment, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from ..plants import PlantSet
 from .base import Controller, tf_to_ss
-from .baseline import benchmark_notch_stage, series_state_space
+from .baseline import Matrices, benchmark_notch_stage, series_state_space
 
 __all__ = ["NotchSection", "PidConfig", "pid_coefficients", "notch_section", "design"]
 
@@ -61,7 +61,7 @@ def pid_coefficients(kp: float, ki: float, kd: float) -> tuple[list[float], list
     return [kp + kd, ki - kp - 2.0 * kd, kd], [1.0, -1.0, 0.0]
 
 
-def notch_section(sec: NotchSection, sample_time: float) -> tuple[np.ndarray, ...]:
+def notch_section(sec: NotchSection, sample_time: float) -> Matrices:
     """(A, B, C, D) of one notch at ``sample_time`` (Tustin prewarped at ``f_hz``)."""
     w = 2.0 * np.pi * sec.f_hz
     c = w / np.tan(w * sample_time / 2.0)  # s = c (z - 1) / (z + 1)
