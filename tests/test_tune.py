@@ -151,7 +151,8 @@ def test_tune_the_cra_pid_end_to_end(tmp_path):
     ])
     assert res.exit_code == 0, res.output
     assert "eval/s" in res.output
-    for name in ("controller.yaml", "trace.csv", "trace.png", "tune.json", "metrics.json",
+    for name in ("controller.yaml", "trace.csv", "trace.png", "tradeoff.png", "tune.json",
+                 "metrics.json",
                  "run.json", "config.yaml", "design.json"):
         assert (out / name).exists(), name
     info = json.loads((out / "tune.json").read_text())
@@ -176,4 +177,5 @@ def test_tune_reports_an_infeasible_search(tmp_path):
     assert res.exit_code == 1, res.output
     assert "no candidate met the constraints in" in res.output
     assert "phase_margin_deg:worst>=89 missed by" in res.output
-    assert (out / "trace.csv").exists() and not (out / "metrics.json").exists()
+    assert (out / "trace.csv").exists() and (out / "tradeoff.png").exists()
+    assert not (out / "metrics.json").exists()

@@ -3,7 +3,9 @@
 ``controller.yaml`` (the tuned controller config, usable as is in an experiment),
 ``trace.csv`` (every evaluation: values, objective, constraint values and margins,
 feasibility), ``trace.png`` (objective and constraint margins against evaluations) and
-``tune.json`` (the command, the winner, the verified candidates, evaluations per second).
+``tradeoff.png`` (the objective against each constraint's value, with the Pareto front: what
+a constraint costs) and ``tune.json`` (the command, the winner, the verified candidates,
+evaluations per second).
 An infeasible search writes the same search files and no run.
 """
 
@@ -20,7 +22,13 @@ from ..results import atomic_directory, write_json
 from .evaluate import STABILITY, Evaluation
 from .goals import Constraint, Objective
 
-__all__ = ["write_trace", "plot_trace", "write_tune_folder", "write_infeasible_folder"]
+__all__ = [
+    "write_trace",
+    "plot_trace",
+    "plot_tradeoff",
+    "write_tune_folder",
+    "write_infeasible_folder",
+]
 
 
 def write_trace(
@@ -88,6 +96,52 @@ def plot_trace(
     plt.close(fig)
 
 
+def plot_tradeoff(
+    path: Path, trace: list[Evaluation], objective: Objective, constraints: list[Constraint]
+) -> None:
+    """``tradeoff.png``: the objective against each constraint's value over every stable
+    evaluation, with the constraint's bound and the Pareto front (best objective for at least
+    that constraint value): what a constraint costs when the target cannot be reached."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..metrics import METRICS
+
+    n = max(len(constraints), 1)
+    fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4.2), squeeze=False)
+    for j, c in enumerate(constraints):
+        ax = axes[0, j]
+        pts = [(e.constraint_values[j], e.figure, e.feasible) for e in trace
+               if e.error is None and e.margins and e.margins[0] > 0
+               and np.isfinite(e.figure) and np.isfinite(e.constraint_values[j])]
+        if not pts:
+            continue
+        x, y, ok = (np.array(v) for v in zip(*pts, strict=True))
+        ax.plot(x[~ok], y[~ok], ".", color="0.6", label="stable, misses a constraint")
+        ax.plot(x[ok], y[ok], ".", color="C0", label="feasible")
+        # Pareto front: sort from the constraint's good end, keep running best objective
+        good_high = METRICS[c.metric].better == "higher"
+        order = np.argsort(-x if good_high else x)
+        fx, fy, best = [], [], np.inf
+        for i in order:
+            v = y[i] * objective.sign
+            if v < best:
+                best = v
+                fx.append(x[i])
+                fy.append(y[i])
+        ax.step(fx, fy, where="post", color="C3", label="trade-off (Pareto front)")
+        ax.axvline(c.bound, color="k", ls="--", lw=0.8, label=f"bound {c.bound:g}")
+        ax.set_xlabel(f"{c.metric} ({c.how}) [{METRICS[c.metric].unit}]")
+        ax.set_ylabel(f"{objective.label} [{METRICS[objective.metric].unit}]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _controller_yaml(data: dict[str, Any], header: list[str]) -> str:
     body = yaml.safe_dump(data, sort_keys=False)
     return "".join(f"# {line}\n" for line in header) + body
@@ -130,6 +184,8 @@ def _search_files(folder: Path, result: Any, objective: Objective,
                   constraints: list[Constraint]) -> None:
     write_trace(folder / "trace.csv", result.evaluations, objective, constraints)
     plot_trace(folder / "trace.png", result.evaluations, objective, constraints)
+    if constraints:
+        plot_tradeoff(folder / "tradeoff.png", result.evaluations, objective, constraints)
 
 
 def write_tune_folder(
@@ -179,6 +235,8 @@ def write_infeasible_folder(
     with atomic_directory(out_dir, force) as tmp:
         write_trace(tmp / "trace.csv", trace, objective, constraints)
         plot_trace(tmp / "trace.png", trace, objective, constraints)
+        if constraints:
+            plot_tradeoff(tmp / "tradeoff.png", trace, objective, constraints)
         write_json(tmp / "tune.json", {"command": command, "evaluations": len(trace),
                                        "feasible_evaluations": 0, "infeasible": message})
     return out_dir
