@@ -214,7 +214,7 @@ def _simulate(
 
     spec = ev.controller_spec(e.values)
     run_cfg = replace(cfg, controller=spec)
-    out = run_experiment(run_cfg, keep_control=True, analyse=True)
+    out = run_experiment(run_cfg, analyse=True)
     cases = [c for c in out.metrics["cases"] if c["stable"]]
     stable = len(cases) == len(out.metrics["cases"])
 
