@@ -111,6 +111,25 @@ def _by_input(metrics: dict[str, Any]) -> str:
     return text + ("\n\n" + "\n".join(notes) if notes else "")
 
 
+def _by_loop_gain(metrics: dict[str, Any]) -> str:
+    """Worst seek time and overshoot per seek input and loop gain (the toolbox's panels)."""
+    gains = sorted({r["loop_gain"] for r in metrics["cases"]}, key=lambda g: (g != 1.0, g))
+    head = ["seek input", *(f"{100 * (g - 1):+.0f} %: seek [ms] / overshoot [track]"
+                            for g in gains)]
+    rows = []
+    for lab in metrics["by_input"]:
+        cells = [lab]
+        for g in gains:
+            sel = [r for r in metrics["cases"] if r["input"] == lab and r["loop_gain"] == g]
+            st = [r["seek_time_ms"] for r in sel if r["seek_time_ms"] is not None]
+            ov = [r["overshoot_track"] for r in sel if r["overshoot_track"] is not None]
+            unsettled = sum(1 for r in sel if r["stable"] and not r["settled"])
+            text = f"{_fmt(max(st)) if st else '–'} / {_fmt(max(ov)) if ov else '–'}"
+            cells.append(text + (f" ({unsettled} never settle)" if unsettled else ""))
+        rows.append(cells)
+    return _table(head, rows)
+
+
 def _per_case(metrics: dict[str, Any]) -> str:
     head = ["case", "seek input", "settled", *(_TITLES[m] for m in SEEK_METRICS),
             "residual peak at [Hz]"]
@@ -181,6 +200,7 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
     parts = [
         _header(run, cfg, design, metrics, Ts, dt),
         "## Seek summary (worst over cases)\n\n" + _by_input(metrics),
+        "## Worst per loop gain\n\n" + _by_loop_gain(metrics),
         "## Figures\n\n" + "\n\n".join(f"![{c}]({f})\n\n*{c}.*" for f, c in figs),
         "## Seek table (per case)\n\n" + _per_case(metrics),
         "## Definitions\n\n" + _DEFINITIONS,
