@@ -292,7 +292,7 @@ def estimate_sweep_memory(size: RunSize, chunk_size: int, processes: int = 1) ->
     n, nw, T = max(size.loop_order, 1), size.inputs, size.torque_per_sample
     S, N = max(size.seeds, 1), size.samples
     chunk = min(max(chunk_size, 1), max(size.cases, 1))
-    per_case = _per_case_group_bytes(size, S) + 8.0 * S * N  # the PES and its masked copy
+    per_case = _per_case_group_bytes(size, S)
     workers = max(1, processes)
     parts = {
         "base": float(BASE_BYTES) * workers,
@@ -301,6 +301,7 @@ def estimate_sweep_memory(size: RunSize, chunk_size: int, processes: int = 1) ->
         "reduction": 8.0 * N * 4 * workers,
         "loops": 8.0 * chunk * workers * (n * n + n * nw),
     }
+    parts["slack"] = 0.1 * sum(parts.values())  # allocator slack, result tables, chunk records
     return MemoryEstimate(size, StreamPlan(chunk, S), parts)
 
 

@@ -145,6 +145,32 @@ def test_estimate_is_within_a_factor_of_the_measured_peak(tmp_path):
     assert rec["peak"] <= rec["estimate"] <= 2.0 * rec["peak"], rec
 
 
+@pytest.mark.slow
+def test_sweep_estimate_is_within_a_factor_of_the_measured_peak(tmp_path):
+    """A sweep in a fresh process: peak <= estimate <= 2 x peak."""
+    import dataclasses
+
+    from hddbench.limits import estimate_sweep_memory
+    from hddbench.run import run_size
+
+    cfg = load_experiment(CI_DEMO).with_simulation(revolutions=800, seeds=6)
+    size = dataclasses.replace(run_size(cfg, keep="nominal", analyse=False), cases=24)
+    est = estimate_sweep_memory(size, 32, 1).total
+    script = textwrap.dedent(f"""
+        import resource, subprocess, sys
+        subprocess.run([sys.executable, "-m", "hddbench", "sweep", {str(CI_DEMO)!r}, "--perturb",
+                        "loop_gain=0.8:1.2:24", "--seeds", "6", "--revolutions", "800", "--out",
+                        {str(tmp_path / "sweep")!r}, "--no-plots"], check=True)
+        print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024)
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          cwd=REPO, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    peak = int(proc.stdout.strip().splitlines()[-1])
+    assert peak > 300 * 1024**2
+    assert peak <= est <= 2.0 * peak, (peak, est)
+
+
 # --------------------------------------------------------------------------- streaming
 def _batch_reference(cfg, loops, start):
     """The evaluation before streaming: every case and seed in one batch."""

@@ -125,8 +125,9 @@ def _evaluate(ctx: SweepContext, loops: Sequence[ClosedLoop]) -> tuple[Any, dict
     # leaves the bits of run_experiment's figures unchanged (tests/test_sweep.py checks it).
     res = simulate_loops(loops, ctx.w, sample_time=Ts, skip=ctx.start, keep_control=False,
                          engine=ctx.engine, workers=ctx.engine_workers)
-    per_seed = pes_metrics(np.where(res.stable[:, None, None], res.pes, 0.0), ctx.timing.sectors,
-                           ctx.start)
+    # Row by row (pes_metrics), so no masked copy of the chunk's PES: an unstable case's rows
+    # are NaN and its figures are never read (status "unstable"); a stable row's bits are the same.
+    per_seed = pes_metrics(res.pes, ctx.timing.sectors, ctx.start)
     per_seed["position_3sigma"] = position_3sigma(res.position_moments)
     return res, per_seed
 
