@@ -640,6 +640,13 @@ def evaluate(
     """
     from .config import experiment_from_dict
 
+    if not isinstance(plant, (str, dict)):
+        raise ConfigError(
+            "give a plant set name (e.g. 'nss-v1'), a plant YAML path, or a selection "
+            f"{{'set': ..., 'cases': [...], 'loop_gains': [...]}}; got {type(plant).__name__}",
+            _API_SOURCE,
+            "plant",
+        )
     sim = {
         "revolutions": revolutions,
         "seeds": seeds,

@@ -277,6 +277,10 @@ def test_bad_settings_name_the_key():
         hddbench.evaluate((PID_TF["num"], PID_TF["den"]), revolutions=0)
     with pytest.raises(hddbench.ConfigError, match="plant: unknown plant set 'nss-v9'"):
         hddbench.evaluate((PID_TF["num"], PID_TF["den"]), plant="nss-v9")
+    with pytest.raises(hddbench.ConfigError, match="plant: give a plant set name"):
+        hddbench.evaluate((PID_TF["num"], PID_TF["den"]), plant=hddbench.load_plant_set("nss-v1"))
+    with pytest.raises(hddbench.ConfigError, match="'seek' experiment, not track following"):
+        hddbench.run(CONFIGS / "experiments" / "seek-fsc-2dof.yaml")
 
 
 # ------------------------------------------------------------------------------ results
