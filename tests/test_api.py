@@ -126,6 +126,12 @@ def test_saved_config_reproduces_the_evaluation(tmp_path):
     r.save(tmp_path / "run")
     again = hddbench.run(tmp_path / "run" / "config.yaml", analyse=False)
     assert again.metrics == r.metrics
+    res = runner.invoke(app, ["simulate", str(tmp_path / "run" / "config.yaml"), "--out",
+                              str(tmp_path / "cli"), "--no-report"])
+    assert res.exit_code == 0, res.output
+    cli = json.loads((tmp_path / "cli" / "metrics.json").read_text())
+    for a, b in zip(cli["cases"], r.metrics["cases"]):
+        assert {k: a[k] for k in b} == b  # the CLI adds the loop analysis to the same figures
 
 
 # ------------------------------------------------------------------------------ forms == YAML
