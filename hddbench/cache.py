@@ -3,7 +3,9 @@
 Two stages of a run do not depend on the controller's coefficients and cost more than the
 simulation of a short run: drawing the disturbance sequences, and the exact period map of each
 plant under the input segmentation (the ``expm`` of :func:`hddbench.lifting.discretise_period`).
-Both are pure functions of their inputs, so they are cached here, keyed by the *exact* inputs
+The closed loops of one controller are kept too (a second evaluation of the same controller,
+e.g. with other seeds or disturbances, skips :func:`hddbench.loop.close_loop`).  All are pure
+functions of their inputs, so they are cached here, keyed by the *exact* inputs
 (array bytes, shapes and dtypes, ``repr`` of the frozen settings: floats written with all
 their digits), and returned read-only: a cached value is the value the function returns,
 bit for bit, and nobody can change it in place.  The caches are small LRUs;
@@ -19,7 +21,13 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["cached_generate", "cached_discretise_period", "clear_caches", "cache_sizes"]
+__all__ = [
+    "cached_generate",
+    "cached_discretise_period",
+    "cached_close_loop",
+    "clear_caches",
+    "cache_sizes",
+]
 
 T = TypeVar("T")
 
@@ -27,6 +35,8 @@ T = TypeVar("T")
 DISTURBANCE_ENTRIES = 4
 #: Period discretisations kept (one per plant case and input segmentation: small matrices).
 DISCRETISATION_ENTRIES = 512
+#: Closed loops kept (one per plant case and controller: a few controllers' worth).
+CLOSED_LOOP_ENTRIES = 256
 
 
 class _Lru:
@@ -53,11 +63,36 @@ class _Lru:
 
 _DISTURBANCES = _Lru(DISTURBANCE_ENTRIES)
 _DISCRETISATIONS = _Lru(DISCRETISATION_ENTRIES)
+_CLOSED_LOOPS = _Lru(CLOSED_LOOP_ENTRIES)
 
 
 def _array_key(a: Any) -> tuple[Any, ...]:
     arr = np.ascontiguousarray(np.asarray(a, float))
     return (arr.shape, arr.dtype.str, arr.tobytes())
+
+
+def _exact_key(value: Any) -> Hashable:
+    """A hashable key equal for equal inputs only: arrays by bytes, floats by hex, dataclasses
+    by every field (``compare=False`` ones too)."""
+    import dataclasses
+
+    if isinstance(value, np.ndarray):
+        return ("array", value.shape, value.dtype.str, np.ascontiguousarray(value).tobytes())
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return (type(value).__qualname__, tuple(
+            (f.name, _exact_key(getattr(value, f.name))) for f in dataclasses.fields(value)
+        ))
+    if isinstance(value, dict):
+        return ("dict", tuple((_exact_key(k), _exact_key(v)) for k, v in value.items()))
+    if isinstance(value, (list, tuple)):
+        return (type(value).__name__, tuple(_exact_key(v) for v in value))
+    if isinstance(value, float):
+        return ("float", value.hex())
+    if isinstance(value, np.generic):
+        return ("scalar", value.dtype.str, value.tobytes())
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    return ("repr", type(value).__qualname__, repr(value))
 
 
 def _delay_key(delay: Any) -> tuple[str, ...]:
@@ -129,13 +164,31 @@ def cached_discretise_period(
     return _DISCRETISATIONS.get(key, make)
 
 
+def cached_close_loop(plant: Any, controller: Any, timing: Any, grid_points: int = 8,
+                      **options: Any) -> Any:
+    """:func:`hddbench.loop.close_loop`, memoised (arrays returned read-only)."""
+    from .loop import close_loop
+
+    key = (_exact_key(plant), _exact_key(controller), _exact_key(timing), int(grid_points),
+           _exact_key(sorted(options.items())))
+
+    def make() -> Any:
+        loop = close_loop(plant, controller, timing, grid_points, **options)
+        for name in ("F", "G", "H", "J", "grid"):
+            _frozen(getattr(loop, name, None))
+        return loop
+
+    return _CLOSED_LOOPS.get(key, make)
+
+
 def clear_caches() -> None:
     """Empty every cache of this module."""
-    for cache in (_DISTURBANCES, _DISCRETISATIONS):
+    for cache in (_DISTURBANCES, _DISCRETISATIONS, _CLOSED_LOOPS):
         with cache.lock:
             cache.data.clear()
 
 
 def cache_sizes() -> dict[str, int]:
-    """Entries held: ``{"disturbances": ..., "discretisations": ...}``."""
-    return {"disturbances": len(_DISTURBANCES.data), "discretisations": len(_DISCRETISATIONS.data)}
+    """Entries held: ``{"disturbances": ..., "discretisations": ..., "closed_loops": ...}``."""
+    return {"disturbances": len(_DISTURBANCES.data), "discretisations": len(_DISCRETISATIONS.data),
+            "closed_loops": len(_CLOSED_LOOPS.data)}

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .cache import cached_generate
+from .cache import cached_close_loop, cached_generate
 from .config import DEFAULT_DESIGN_PLANT, ControllerSpec, RunConfig
 from .controllers.base import Controller
 from .disturbances import DisturbanceSequences, generate, load_replay
@@ -234,7 +234,7 @@ def run_experiment(
     sizing = {"keep": keep, "keep_control": keep_control, "analyse": analyse, "seeds": n_seeds}
     check_memory(estimate_run_memory(run_size(cfg, **sizing)), limit)  # type: ignore[arg-type]
     ctrl = controller if controller is not None else design_controller(cfg.controller, plants)
-    loops = [close_loop(p, ctrl, timing, sim.intersample_points) for p in plants]
+    loops = [cached_close_loop(p, ctrl, timing, sim.intersample_points) for p in plants]
     size = run_size(cfg, loops=loops, controller=ctrl, **sizing)  # type: ignore[arg-type]
     estimate = estimate_run_memory(size)
     check_memory(estimate, limit)

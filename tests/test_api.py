@@ -376,7 +376,12 @@ def test_caches_never_change_a_figure():
     cold = _evaluate(ctrl)
     sizes = cache.cache_sizes()
     assert sizes["disturbances"] == 1 and sizes["discretisations"] == len(CASES)
+    assert sizes["closed_loops"] == len(CASES)
     assert _evaluate(ctrl) == cold
+    assert cache.cache_sizes() == sizes  # the same controller: every stage from the caches
+    gain = series(([1.01 * c for c in PID_TF["num"]], PID_TF["den"]), benchmark_notches())
+    assert _evaluate(gain) != cold  # another controller is another key
+    assert cache.cache_sizes()["closed_loops"] == 2 * len(CASES)
     cache.clear_caches()
     assert _evaluate(ctrl) == cold
     ps = hddbench.load_plant_set("nss-v1")
