@@ -220,13 +220,15 @@ class Run:
         return self._output
 
     def __repr__(self) -> str:
-        s = self._output.metrics["summary"]
-        mean = s["mean"].get("nrpe_3sigma")
-        worst = s["worst"].get("nrpe_3sigma")
-        fig = "-" if mean is None else f"{mean:.3f} / {worst:.3f}"
+        m = self._output.metrics
+        s = m["summary"]
+        name = (m.get("figures") or ["nrpe_3sigma"])[0]  # a problem's first figure, or NRPE
+        mean, worst = s["mean"].get(name), s["worst"].get(name)
+        fig = "-" if mean is None or worst is None else f"{mean:.3f} / {worst:.3f}"
+        unit = m.get("units", {}).get(name, "")
         return (
             f"<hddbench.Run '{self.name}': {len(self.stable)} cases, {s['stable_cases']} stable, "
-            f"NRPE 3σ mean / worst {fig} %TP>"
+            f"{name} mean / worst {fig} {unit}>"
         )
 
     # ----------------------------------------------------------------------------- views

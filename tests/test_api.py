@@ -413,3 +413,18 @@ def test_a_stage_from_python_control_equals_the_yaml_notches(demo_yaml_metrics):
         as_stage(control.ss(*benchmark_notch_stage(), TS), 2, TS)
     with pytest.raises(hddbench.ConfigError, match="Stage objects"):
         series((PID_TF["num"], PID_TF["den"]), notches)
+
+
+def test_another_problem_runs_through_the_api_as_the_cli(tmp_path):
+    """The IEEJ dual-stage example: hddbench.run == `hddbench simulate`, its figures named."""
+    exp = CONFIGS / "experiments" / "ieej-ds-example.yaml"
+    res = runner.invoke(app, ["simulate", str(exp), "--out", str(tmp_path / "cli"),
+                              "--no-report", "--revolutions", "14", "--cases", "0,4"])
+    assert res.exit_code == 0, res.output
+    r = hddbench.run(exp, revolutions=14, cases=[0, 4])
+    assert json.loads(json.dumps(r.metrics)) == json.loads(
+        (tmp_path / "cli" / "metrics.json").read_text())
+    assert "yc_3sigma mean / worst" in repr(r) and "%TW" in repr(r)
+    assert "yc_3sigma" in r.table()
+    with pytest.raises(hddbench.ConfigError, match="'ieej-ds' problem: save it"):
+        r.figures()
