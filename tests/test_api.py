@@ -419,7 +419,7 @@ def test_another_problem_runs_through_the_api_as_the_cli(tmp_path):
     """The IEEJ dual-stage example: hddbench.run == `hddbench simulate`, its figures named."""
     exp = CONFIGS / "experiments" / "ieej-ds-example.yaml"
     res = runner.invoke(app, ["simulate", str(exp), "--out", str(tmp_path / "cli"),
-                              "--no-report", "--revolutions", "14", "--cases", "0,4"])
+                              "--no-report", "--margins", "--revolutions", "14", "--cases", "0,4"])
     assert res.exit_code == 0, res.output
     r = hddbench.run(exp, revolutions=14, cases=[0, 4])
     assert json.loads(json.dumps(r.metrics)) == json.loads(
