@@ -250,10 +250,11 @@ class MemoryEstimate:
                 "all-seeds": "PES of every case and seed kept"}[s.keep]
         if s.keep_control:
             kept += ", control too"
-        order = f", loop order {s.loop_order}" if s.loop_order else ""
+        # before the design (loop order 0) the controller's size is not known yet
+        loop = (f", loop order {s.loop_order}, {s.hold_segments} hold segment(s)"
+                if s.loop_order else "")
         return (f"{s.cases} cases x {s.seeds} seeds x {s.revolutions} revolutions ({s.samples} "
-                f"samples each){order}, {s.hold_segments} hold segment(s), "
-                f"{s.intersample_points} intersample points, {kept}")
+                f"samples each){loop}, {s.intersample_points} intersample points, {kept}")
 
 
 def estimate_run_memory(size: RunSize) -> MemoryEstimate:
