@@ -30,6 +30,7 @@ from pydantic import (
     Field,
     ValidationError,
     field_validator,
+    model_validator,
 )
 
 from .disturbances import DisturbanceSpec, SourceSettings
@@ -72,6 +73,13 @@ def _check_plain_name(value: str) -> str:
 PlainName = Annotated[str, AfterValidator(_check_plain_name)]
 
 
+#: Largest first seed (numpy seeds are unsigned; 32 bits keep them portable).
+MAX_SEED = 2**32 - 1
+#: Largest loop-gain factor and disturbance-source scale a config may ask for.
+MAX_LOOP_GAIN = 100.0
+MAX_SOURCE_SCALE = 1000.0
+
+
 class StrictModel(BaseModel):
     """Base of every config section: unknown keys are errors."""
 
@@ -84,9 +92,16 @@ class SimulationSettings(StrictModel):
 
     revolutions: int = Field(1000, gt=0, description="revolutions to simulate")
     seeds: int = Field(1, gt=0, description="number of seeds (seed, seed+1, ...)")
-    seed: int = Field(0, ge=0, description="first seed")
+    seed: int = Field(0, ge=0, le=MAX_SEED, description="first seed (a 32-bit unsigned integer)")
     intersample_points: int = Field(8, gt=0, description="head-position grid points per Ts")
     engine: Literal["blocked", "periodic"] = "blocked"
+
+    @model_validator(mode="after")
+    def _seeds_fit(self) -> SimulationSettings:
+        if self.seed + self.seeds - 1 > MAX_SEED:
+            raise ValueError(f"seed + seeds - 1 = {self.seed + self.seeds - 1} exceeds {MAX_SEED}"
+                             " (seeds are 32-bit unsigned integers)")
+        return self
 
 
 class PlantSelection(StrictModel):
@@ -98,14 +113,25 @@ class PlantSelection(StrictModel):
 
     set: str
     description: str = ""
-    cases: list[int] | None = None
-    loop_gains: list[float] | None = None
+    cases: list[int] | None = Field(None, min_length=1)
+    loop_gains: list[float] | None = Field(None, min_length=1)
 
     @field_validator("loop_gains")
     @classmethod
     def _positive(cls, v: list[float] | None) -> list[float] | None:
-        if v is not None and any(g <= 0 for g in v):
-            raise ValueError("loop gains must be > 0")
+        if v is not None and any(not 0 < g <= MAX_LOOP_GAIN for g in v):
+            raise ValueError(f"loop gains must be > 0 and <= {MAX_LOOP_GAIN:g} (a factor on the "
+                             "plant's gain)")
+        if v is not None and len(set(v)) != len(v):
+            raise ValueError("each loop gain may appear once")
+        return v
+
+    @field_validator("cases")
+    @classmethod
+    def _distinct(cls, v: list[int] | None) -> list[int] | None:
+        if v is not None and len(set(v)) != len(v):
+            dup = next(c for c in v if v.count(c) > 1)
+            raise ValueError(f"case {dup} is listed twice (each case may appear once)")
         return v
 
 
@@ -113,7 +139,7 @@ class SourceConfig(StrictModel):
     """Enable switch and amplitude scale of one disturbance source."""
 
     enabled: bool = True
-    scale: float = Field(1.0, ge=0.0)
+    scale: float = Field(1.0, ge=0.0, le=MAX_SOURCE_SCALE, description="amplitude factor")
 
 
 class RroConfig(SourceConfig):
@@ -348,6 +374,7 @@ class ControllerSpec:
     config: Any
     source: str
     design_plant: str | None
+    key: str = ""  # where the controller sits in ``source`` ("controller" inline, "" a file)
 
 
 @dataclass(frozen=True)
@@ -456,7 +483,7 @@ def _controller_spec(data: dict[str, Any], source: str, prefix: str) -> Controll
     with_base = getattr(cfg, "with_base", None)  # files a controller names (kind: discrete)
     if with_base is not None:
         cfg = with_base(Path(source).parent, source, prefix.rstrip("."))
-    return ControllerSpec(kind, cfg, source, design_plant)
+    return ControllerSpec(kind, cfg, source, design_plant, prefix.rstrip("."))
 
 
 def load_controller_file(path: Path) -> ControllerSpec:
@@ -601,6 +628,9 @@ def select_cases(
             chosen.append(int(token))
         elif "-" in token and all(p.isdigit() for p in token.split("-", 1)):
             a, b = (int(p) for p in token.split("-", 1))
+            if b >= len(labels) or a > b:
+                raise ConfigError(f"range {token} is not within 0..{len(labels) - 1} (low-high)",
+                                  source)
             chosen.extend(range(a, b + 1))
         else:
             hits = [
@@ -620,4 +650,8 @@ def select_cases(
     bad = [i for i in chosen if not 0 <= i < len(labels)]
     if bad:
         raise ConfigError(f"case index {bad[0]} out of range 0..{len(labels) - 1}", source)
+    if len(set(chosen)) != len(chosen):
+        dup = next(i for i in chosen if chosen.count(i) > 1)
+        raise ConfigError(f"case {dup} ({labels[dup]}) is selected twice (each case once)",
+                          source)
     return plants.select(chosen), chosen

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import ConfigError, SimulationError
+from .errors import ConfigError
 from .timing import Timing
 
 __all__ = [
@@ -259,33 +259,15 @@ def load_replay(path: Path, n_samples: int, torque_per_sample: int) -> Disturban
 
     Raises
     ------
+    ConfigError
+        Not an ``.npz`` of finite real arrays of 1 or 2 dimensions (hddbench.npz_files).
     SimulationError
         A missing array or a length that differs from the simulation's.
     """
-    where = str(path)
-    try:
-        data = np.load(path)
-    except FileNotFoundError:
-        raise ConfigError("replay file not found", where, "disturbances.replay") from None
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"cannot read replay file as .npz ({exc})", where) from None
-    arrays = {}
-    for name in SOURCES:
-        if name not in data.files:
-            raise SimulationError(
-                f"{where}: replay file has no array '{name}' (needs torque, sensor, flutter, rro)"
-            )
-        arr = np.atleast_2d(np.asarray(data[name], float))
-        per = torque_per_sample if name == "torque" else 1
-        need = n_samples * per
-        if arr.shape[-1] != need:
-            raise SimulationError(
-                f"{where}: array '{name}' has {arr.shape[-1]} samples per seed but the simulation "
-                f"needs {need} ({n_samples} periods x {per}); match --revolutions to the recording"
-            )
-        arrays[name] = arr
+    from .npz_files import read_arrays
+
+    needs = {name: n_samples * (torque_per_sample if name == "torque" else 1) for name in SOURCES}
+    arrays = read_arrays(Path(path), needs)  # headers checked before any data is loaded
     S = arrays["sensor"].shape[0]
-    if any(a.shape[0] != S for a in arrays.values()):
-        raise SimulationError(f"{where}: arrays have different numbers of seeds (rows)")
     torque = arrays["torque"].reshape(S, n_samples, torque_per_sample)
     return DisturbanceSequences(torque, arrays["sensor"], arrays["flutter"], arrays["rro"], ())

@@ -18,8 +18,9 @@ one side and undefined (None, e.g. a margin without a crossing) on the other can
 the comparison is completed and its exit code is 2.  Input that cannot be judged at all
 raises :class:`~hddbench.errors.ResultsError` (exit code 2): another results ``api_version``,
 a config changed since the baseline (another config hash), different cases, a metric of the
-baseline missing in the run, a metric ``METRICS`` does not declare, or a metric whose declared
-direction changed.
+baseline missing in the run or of the run missing in the baseline (a figure deleted from a
+baseline is never silently ungated), a malformed record (:func:`check_record`), a metric
+``METRICS`` does not declare, or a metric whose declared direction changed.
 
 :func:`check_experiment` runs one experiment YAML in a temporary folder and checks it against
 its committed baseline; ``hddbench check --all DIR`` does so for every experiment of ``DIR``.
@@ -33,9 +34,9 @@ import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .config import StrictModel, load_yaml, validate
 from .errors import ConfigError, HddbenchError, ResultsError
@@ -177,6 +178,16 @@ def snapshot(run_dir: Path) -> dict[str, Any]:
     run_dir = Path(run_dir)
     run = read_run(run_dir)
     metrics = read_json(run_dir / "metrics.json")
+    try:
+        record = _snapshot(run_dir, run, metrics)
+    except (KeyError, TypeError, AttributeError, ValueError) as exc:
+        raise ResultsError(f"{run_dir}: run.json or metrics.json is malformed ({type(exc).__name__}"
+                           f": {exc}); unusable") from None
+    check_record(record, f"run {run_dir}")
+    return record
+
+
+def _snapshot(run_dir: Path, run: dict[str, Any], metrics: Any) -> dict[str, Any]:
     names = _metric_names(metrics, str(run_dir))
     summary = metrics["summary"]
     experiment = run.get("experiment", (run.get("config") or {}).get("name"))
@@ -248,7 +259,80 @@ def read_baseline(path: Path) -> dict[str, Any]:
     for key in ("config_hash", "metrics", "cases", "summary"):
         if key not in data:
             raise ResultsError(f"baseline {path} lacks '{key}'")
+    check_record(data, f"baseline {path}")
     return data
+
+
+# --------------------------------------------------------------------------- record schema
+class _MetricRecord(BaseModel):
+    model_config = ConfigDict(extra="allow", strict=True)
+    better: Literal["lower", "higher"]
+
+
+class _CaseRecord(BaseModel):
+    model_config = ConfigDict(extra="allow", strict=True)
+    label: str
+    stable: bool
+
+
+class _SummaryRecord(BaseModel):
+    model_config = ConfigDict(extra="allow", strict=True, allow_inf_nan=False)
+    mean: dict[str, float | None]
+    worst: dict[str, float | None]
+    worst_case: dict[str, str | None] = {}
+    unstable_cases: list[str] = []
+
+
+class _Record(BaseModel):
+    model_config = ConfigDict(extra="allow", strict=True)
+    config_hash: str
+    api_version: int
+    metrics: dict[str, _MetricRecord]
+    cases: list[_CaseRecord] = Field(min_length=1)
+    summary: _SummaryRecord
+
+
+def _figure_ok(value: Any) -> bool:
+    if value is None:
+        return True
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_record(record: Any, where: str) -> None:
+    """Refuse a baseline or run snapshot that is malformed or misses a figure of its metrics.
+
+    Every metric the record lists must be in every case and in the mean and worst, as a finite
+    number or None: a baseline missing a figure cannot gate it, so it is unusable, never a pass.
+
+    Raises
+    ------
+    ResultsError
+        Naming ``where``, the place in the record and what is wrong.
+    """
+    try:
+        rec = _Record.model_validate(record)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = ".".join(str(p) for p in err.get("loc", ())) or "top level"
+        raise ResultsError(f"{where} is malformed at {loc}: {err.get('msg')}; unusable") from None
+    names = list(rec.metrics)
+    labels = [c.label for c in rec.cases]
+    if len(set(labels)) != len(labels):
+        dup = next(lab for lab in labels if labels.count(lab) > 1)
+        raise ResultsError(f"{where}: case '{dup}' appears twice; unusable")
+    for case in record["cases"]:
+        for name in names:
+            if name not in case:
+                raise ResultsError(f"{where}: case '{case['label']}' lacks metric {name}; "
+                                   "unusable (a figure missing from a baseline cannot be gated)")
+            if not _figure_ok(case[name]):
+                raise ResultsError(f"{where}: case '{case['label']}', {name}: not a finite "
+                                   f"number ({case[name]!r}); unusable")
+    for scope in SUMMARY_SCOPES:
+        missing = [n for n in names if n not in record["summary"][scope]]
+        if missing:
+            raise ResultsError(f"{where}: summary.{scope} lacks metric(s) {', '.join(missing)}; "
+                               "unusable")
 
 
 def write_baseline(record: dict[str, Any], path: Path, force: bool = False) -> Path:
@@ -425,10 +509,11 @@ def _common_metrics(
             f"missing metric(s) {', '.join(missing)}: in the baseline but not in the run"
         )
     new = [n for n in cur_names if n not in base_names]
-    if new:
-        notes.append(
-            f"metric(s) {', '.join(new)} not in the baseline: not judged (re-baseline with "
-            "--update to gate them)"
+    if new:  # never a silent pass: a figure deleted from a baseline would stop being gated
+        raise ResultsError(
+            f"metric(s) {', '.join(new)} of the run are not in the baseline, so they cannot be "
+            "gated: the baseline is incomplete or older than these metrics; re-baseline "
+            "deliberately with --update"
         )
     return [n for n in base_names if n in cur_names]
 

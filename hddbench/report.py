@@ -472,12 +472,30 @@ def rebuild_report(run_dir: Path) -> Path:
             "it without --no-report, or with --margins, to make a report"
         )
     read_run(run_dir, RUN_INPUTS)
+    check_run_files(run_dir)  # errors name the user's folder, not the staged copy
     # the staged copy keeps every stored file, so a complete run folder of this api_version
     # (read_run above) may be rebuilt even when it predates the output marker
     with atomic_directory(run_dir, force=True, require_marker=False) as tmp:
         _stage_copy(run_dir, tmp)
-        write_report(tmp)
+        try:
+            write_report(tmp)
+        except ResultsError as exc:
+            raise ResultsError(str(exc).replace(str(tmp), str(run_dir))) from None
     return run_dir / "report.md"
+
+
+def check_run_files(folder: Path) -> RunData:
+    """Read a run folder's stored files as the report does, refusing corrupt ones (naming them)."""
+    from .npz_files import check_stored_npz
+
+    folder = Path(folder)
+    for name in ("pes.npz", "analysis.npz"):
+        if (folder / name).exists():
+            check_stored_npz(folder / name)
+    data = load_run_data(folder)
+    if not isinstance(data.metrics, dict) or not isinstance(data.design, dict):
+        raise ResultsError(f"{folder}: metrics.json or design.json is not a JSON object")
+    return data
 
 
 # ----------------------------------------------------------------------------- compare
@@ -519,8 +537,8 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
         return compare_ieej_runs([Path(d) for d in run_dirs], Path(out_dir), force)
     runs = []
     for d in run_dirs:
-        run = read_run(Path(d), RUN_INPUTS)
-        runs.append(load_run_data(Path(d), run))
+        read_run(Path(d), RUN_INPUTS)
+        runs.append(check_run_files(Path(d)))
     names = _run_names(runs)
     head = ["run", "controller", "config hash", "stable"]
     head += [f"{m} {agg} [%TP]" for m, agg in _COMPARE_COLS]

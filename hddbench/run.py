@@ -21,7 +21,7 @@ from .cache import cached_close_loop, cached_generate
 from .config import DEFAULT_DESIGN_PLANT, ControllerSpec, RunConfig
 from .controllers.base import Controller
 from .disturbances import DisturbanceSequences, generate, load_replay
-from .errors import ConfigError
+from .errors import ConfigError, DesignError
 from .limits import (
     KEEP_SIGNALS,
     RunSize,
@@ -70,10 +70,15 @@ def design_controller(spec: ControllerSpec, plants: PlantSet | None = None) -> C
     )
     try:
         ctrl = controller_kind(spec.kind).design(spec.config, design_plants)
-    except ConfigError as exc:
+    except ConfigError as exc:  # a designer's error names no file: name the controller's
         if exc.source is not None:
             raise
-        raise ConfigError(exc.detail, spec.source, exc.key) from None  # name the controller file
+        key = ".".join(filter(None, [spec.key, exc.key])) or None
+        raise ConfigError(exc.detail, spec.source, key) from None
+    except DesignError as exc:
+        if str(exc).startswith(spec.source):
+            raise
+        raise DesignError(f"{spec.source}: {exc}") from None
     if plants is not None and not np.isclose(
         ctrl.sample_time, plants.timing.sample_time, rtol=1e-9, atol=0
     ):

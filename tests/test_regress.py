@@ -381,15 +381,17 @@ def test_undeclared_metric_is_unusable_input(base_run, baseline_file, work):
     assert "unknown metric 'foo_db'" in result.stderr
 
 
-def test_declared_metric_only_in_the_run_is_noted_not_judged(
+def test_declared_metric_missing_from_the_baseline_is_unusable_not_a_pass(
     base_run, baseline_file, work, monkeypatch
 ):
+    # issue 16: a figure deleted from a baseline must not stop being gated (exit 2, not 0)
     monkeypatch.setitem(METRICS, "test_margin_deg", MetricInfo("deg", "higher", "a margin"))
     run = _copy_run(base_run, work / "new-metric-run")
     _edit_json(run / "metrics.json", lambda d: _add_metric(d, "test_margin_deg", 30.0))
     result = _check(run, "--baseline", baseline_file)
-    assert result.exit_code == 0, result.output
-    assert "test_margin_deg not in the baseline: not judged" in result.stdout
+    assert result.exit_code == 2, result.output
+    assert "test_margin_deg of the run are not in the baseline" in result.stderr
+    assert "--update" in result.stderr
 
 
 def test_changed_metric_direction_is_unusable_input(base_run, baseline_file, monkeypatch):

@@ -46,6 +46,8 @@ class HoldSchedule:
         too_many = segments_problem(len(seg))
         if too_many is not None:
             raise ConfigError(too_many)
+        if not all(np.isfinite(seg)):
+            raise ConfigError(f"hold segments must be finite fractions of Ts, got {list(seg)}")
         if any(s <= 0.0 for s in seg):
             raise ConfigError(f"hold segments must be > 0 (fractions of Ts), got {list(seg)}")
         total = sum(seg)

@@ -71,9 +71,9 @@ def _drop_unset_file_keys(data: dict[str, Any]) -> dict[str, Any]:
 class LinearSection(BaseModel):
     """A SISO discrete section: ``num``/``den`` or ``A``, ``B``, ``C``, ``D``."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
-    num: list[float] | None = None
-    den: list[float] | None = None
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    num: list[float] | None = Field(None, min_length=1)
+    den: list[float] | None = Field(None, min_length=1)
     A: Matrix | None = None
     B: Matrix | None = None
     C: Matrix | None = None
@@ -108,14 +108,16 @@ class LinearSection(BaseModel):
             raise ValueError("give num/den or A, B, C, D")
         if ss and self.D is None:
             raise ValueError("a state space needs at least D (and A, B, C when it has states)")
-        order = len(self.den or []) - 1 if tf else len(np.atleast_2d(self.A)) if self.A else 0
+        order = len(self.den or []) - 1 if tf else _rows(self.A)
         problem = order_problem(order)
         if problem is None and self.hold_segments is not None:
             problem = segments_problem(len(self.hold_segments))
         if problem is not None:  # before any matrix is built
             raise ValueError(problem)
-        if tf:
-            tf_to_ss(self.num or [], self.den or [])  # raises on an improper or zero denominator
+        if tf and not any(self.num or []):
+            raise ValueError("num is identically zero: that is no controller (the loop would be "
+                             "open)")
+        self.matrices()  # raises on an improper tf, a ragged or mis-shaped matrix
         return self
 
     def load(self) -> MatSystem:
@@ -129,23 +131,49 @@ class LinearSection(BaseModel):
             return self.load().matrices()
         if self.num is not None:
             return tf_to_ss(self.num, self.den or [])
-        D = np.atleast_2d(np.asarray(self.D, float))
+        D = _array("D", self.D)
+        if D.ndim > 2 or (D.ndim == 2 and D.shape[1] != 1 and D.shape[0] != 1):
+            raise ConfigError(f"D must be one value per output row, got shape {D.shape}")
+        D = np.atleast_2d(D)
         if D.shape[1] != 1:
             D = D.reshape(-1, 1)
         r = D.shape[0]
+        if r == 0:
+            raise ConfigError("D is empty: give one value per output row")
         if self.A is None:
+            if self.B is not None or self.C is not None:
+                raise ConfigError("B and C need A (a state space with states)")
             return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((r, 0)), D
-        A = np.atleast_2d(np.asarray(self.A, float))
+        A = np.atleast_2d(_array("A", self.A))
         n = A.shape[0]
-        if A.shape != (n, n):
+        if A.ndim != 2 or A.shape != (n, n) or n == 0:
             raise ConfigError(f"A must be square, got shape {A.shape}")
-        B = np.asarray(self.B if self.B is not None else np.zeros(n), float).reshape(-1, 1)
-        C = np.atleast_2d(np.asarray(self.C if self.C is not None else np.zeros(n), float))
-        if B.shape[0] != n:
-            raise ConfigError(f"B must have {n} entries (one per state), got {B.shape[0]}")
+        B = _array("B", self.B if self.B is not None else np.zeros(n))
+        C = np.atleast_2d(_array("C", self.C if self.C is not None else np.zeros(n)))
+        if B.size != n or (B.ndim == 2 and B.shape[1] != 1 and B.shape[0] != 1):
+            raise ConfigError(f"B must have {n} entries (one per state), got shape {B.shape}")
+        B = B.reshape(-1, 1)
         if C.shape != (r, n):
             raise ConfigError(f"C must be {r} x {n} (outputs x states), got {C.shape}")
         return A, B, C, D
+
+
+def _rows(value: Any) -> int:
+    """Rows of a matrix given as YAML (0 when absent), without building it."""
+    if value is None:
+        return 0
+    if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
+        return len(value)
+    return 1
+
+
+def _array(name: str, value: object) -> np.ndarray:
+    """``value`` as a float array; a ragged matrix (rows of different lengths) is an error."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (ValueError, TypeError):
+        raise ConfigError(f"{name} is not a rectangular matrix (its rows have different "
+                          "lengths)") from None
 
 
 class Stage2(BaseModel):
@@ -154,7 +182,7 @@ class Stage2(BaseModel):
     ``sample_time`` [s] may be given instead of ``rate_multiple``; it must divide Ts.
     """
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     rate_multiple: int = Field(2, ge=1)
     sample_time: float | None = Field(None, gt=0.0, description="stage period [s], divides Ts")
     sections: list[LinearSection] | None = Field(None, min_length=1)
@@ -175,6 +203,10 @@ class Stage2(BaseModel):
             raise ValueError("give either sections or file (a .mat file of the stage)")
         if "rate_multiple" in self.model_fields_set and self.sample_time is not None:
             raise ValueError("give rate_multiple or sample_time, not both")
+        for i, sec in enumerate(self.sections or []):
+            if sec.hold_segments is not None:
+                raise ValueError(f"sections.{i}: hold_segments applies to stage1 only (stage 2 "
+                                 "runs at Ts / rate_multiple with a zero-order hold)")
         return self
 
     def multiple(self, Ts: float, key: str) -> int:
@@ -215,7 +247,7 @@ class Stage2(BaseModel):
 class ActuatorStages(BaseModel):
     """One actuator's output: a stage at Ts, optionally a stage at Ts/m behind it."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     stage1: LinearSection
     stage2: Stage2 | None = None
 
@@ -223,7 +255,7 @@ class ActuatorStages(BaseModel):
 class DiscreteConfig(BaseModel):
     """``kind: discrete``: a controller given as coefficients (module docstring)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     kind: Literal["discrete"]
     name: str = "discrete"
     description: str = ""

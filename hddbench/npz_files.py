@@ -1,0 +1,224 @@
+"""Reading ``.npz`` files safely: headers first, then the data.
+
+Replayed disturbances (:func:`read_arrays`) and a run's stored arrays (:func:`check_stored_npz`,
+before ``report`` or ``compare`` read ``pes.npz`` and ``analysis.npz``) go through here.
+
+Each array's shape and dtype are read from its ``.npy`` header inside the zip (numpy's format
+header, :mod:`numpy.lib.format`) and checked against what the simulation needs *before* any data
+is loaded, so a wrong, hostile or huge file (a zip bomb declares a huge shape or a size that does
+not match it) is refused at the cost of reading a few hundred bytes.  Only plain real numbers
+are accepted: no pickled objects, no booleans, no complex values, no text; every value must be
+finite and of a physically plausible size.
+"""
+
+from __future__ import annotations
+
+import zipfile
+import zlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.lib import format as npy_format
+from numpy.typing import NDArray
+
+from .errors import ConfigError, SimulationError
+
+__all__ = ["ArrayHeader", "read_headers", "read_arrays", "check_stored_npz", "MAX_ABS_VALUE",
+           "MAX_REPLAY_BYTES"]
+
+#: Largest magnitude of a replayed value (tracks or A): beyond it the data is not a recording.
+MAX_ABS_VALUE = 1.0e6
+#: Largest replayed data read into memory [bytes of float64], checked from the headers.
+MAX_REPLAY_BYTES = 2**30
+_KEY = "disturbances.replay"
+_KINDS = {"b": "boolean", "c": "complex (a recorded sequence is real)", "U": "text",
+          "S": "bytes", "V": "structured records", "M": "dates", "m": "time spans",
+          "O": "Python objects (pickled)"}
+
+
+@dataclass(frozen=True)
+class ArrayHeader:
+    """Shape and dtype of one array as its ``.npy`` header declares them."""
+
+    name: str
+    shape: tuple[int, ...]
+    dtype: np.dtype
+    fortran_order: bool
+    stored_bytes: int  # uncompressed size of the member, as the zip declares it
+
+
+def _open_zip(path: Path) -> zipfile.ZipFile:
+    where = str(path)
+    if not path.is_file():
+        raise ConfigError("replay file not found (or not a file)", where, _KEY)
+    with path.open("rb") as fh:
+        head = fh.read(6)
+    if head == b"\x93NUMPY":
+        raise ConfigError("this is a single-array .npy file; a replay is an .npz with arrays "
+                          "torque, sensor, flutter, rro (numpy.savez)", where, _KEY)
+    try:
+        return zipfile.ZipFile(path)
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError):
+        raise ConfigError("not a readable .npz file (truncated, corrupt, or another format); a "
+                          "replay is an .npz with arrays torque, sensor, flutter, rro "
+                          "(numpy.savez)", where, _KEY) from None
+
+
+class _BadHeader(ValueError):
+    """A member's ``.npy`` header cannot be read (the reason is the message)."""
+
+
+def _header(zf: zipfile.ZipFile, name: str) -> ArrayHeader:
+    info = zf.getinfo(f"{name}.npy")
+    try:
+        with zf.open(info) as fp:
+            version = npy_format.read_magic(fp)
+            if version == (1, 0):
+                shape, fortran, dtype = npy_format.read_array_header_1_0(fp)
+            elif version == (2, 0):
+                shape, fortran, dtype = npy_format.read_array_header_2_0(fp)
+            else:
+                raise ValueError(f"unsupported .npy format version {version}")
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        raise _BadHeader(str(exc).split("\n")[0][:120]) from None
+    return ArrayHeader(name, tuple(int(n) for n in shape), np.dtype(dtype), bool(fortran),
+                       int(info.file_size))
+
+
+def read_headers(path: Path, names: tuple[str, ...]) -> dict[str, ArrayHeader]:
+    """The declared shape and dtype of each of ``names`` in the ``.npz`` at ``path``.
+
+    Raises
+    ------
+    ConfigError
+        Not an ``.npz`` (a ``.npy``, truncated, another format), or a header is malformed.
+    SimulationError
+        An array is missing.
+    """
+    path = Path(path)
+    where = str(path)
+    with _open_zip(path) as zf:
+        members = set(zf.namelist())
+        out = {}
+        for name in names:
+            if f"{name}.npy" not in members:
+                raise SimulationError(f"{where}: replay file has no array '{name}' (needs "
+                                      f"{', '.join(names)})")
+            try:
+                out[name] = _header(zf, name)
+            except _BadHeader as exc:
+                raise ConfigError(f"array '{name}' has no valid .npy header ({exc})", where,
+                                  _KEY) from None
+    return out
+
+
+def check_stored_npz(path: Path) -> None:
+    """Refuse a run's stored ``.npz`` that is corrupt, truncated or holds Python objects.
+
+    Every member's checksum (CRC) and ``.npy`` header are read; nothing is loaded.
+
+    Raises
+    ------
+    ResultsError
+        Naming the file and what is wrong with it.
+    """
+    from .errors import ResultsError
+
+    path = Path(path)
+    redo = "re-run `hddbench simulate` to write it again"
+    try:
+        with zipfile.ZipFile(path) as zf:
+            damaged = zf.testzip()
+            if damaged is not None:
+                raise ResultsError(f"{path}: {damaged} is damaged (checksum mismatch); {redo}")
+            for info in zf.infolist():
+                if not info.filename.endswith(".npy"):
+                    continue
+                name = info.filename[:-4]
+                h = _header(zf, name)
+                if h.dtype.hasobject:
+                    raise ResultsError(f"{path}: array '{name}' holds Python objects, which "
+                                       f"hddbench never writes; {redo}")
+    except FileNotFoundError:
+        raise ResultsError(f"{path}: file not found; {redo}") from None
+    except _BadHeader as exc:
+        raise ResultsError(f"{path}: an array header is unreadable ({exc}); {redo}") from None
+    except (zipfile.BadZipFile, OSError, EOFError, zlib.error, ValueError):
+        raise ResultsError(f"{path}: not a readable .npz (truncated or corrupt); {redo}") from None
+
+
+def _check_header(h: ArrayHeader, need: int, where: str) -> None:
+    kind = h.dtype.kind
+    if h.dtype.hasobject or kind not in "fiu":
+        what = _KINDS.get(kind, f"dtype {h.dtype}")
+        raise ConfigError(f"array '{h.name}' holds {what}; a replayed sequence holds real numbers "
+                          "(float or integer arrays)", where, _KEY)
+    if len(h.shape) not in (1, 2):
+        raise ConfigError(f"array '{h.name}' is {len(h.shape)}-D (shape {h.shape}); a replay array "
+                          "is 1-D (one seed) or 2-D (seeds x samples)", where, _KEY)
+    if 0 in h.shape:
+        raise ConfigError(f"array '{h.name}' is empty (shape {h.shape})", where, _KEY)
+    if h.shape[-1] != need:
+        raise SimulationError(
+            f"{where}: array '{h.name}' has {h.shape[-1]} samples per seed but the simulation "
+            f"needs {need}; match --revolutions to the recording"
+        )
+    data_bytes = int(np.prod(h.shape)) * h.dtype.itemsize
+    if h.stored_bytes < data_bytes:
+        raise ConfigError(f"array '{h.name}' is truncated: its header declares {data_bytes} bytes "
+                          f"of data, the file holds {h.stored_bytes}", where, _KEY)
+    if h.stored_bytes > data_bytes + 65536:
+        raise ConfigError(f"array '{h.name}' declares {h.stored_bytes} bytes for {data_bytes} "
+                          "bytes of data: not a plain numpy array", where, _KEY)
+
+
+def read_arrays(path: Path, needs: Mapping[str, int]) -> dict[str, NDArray[np.float64]]:
+    """Each array of ``needs`` (name -> samples per seed) as float64 ``(seeds, samples)``.
+
+    Headers are checked first (:func:`read_headers`): a real dtype, 1-D or 2-D, not empty,
+    ``needs[name]`` samples per seed, the same number of seeds in every array, and a stored
+    size that matches the header; only then is the data read and checked to be finite and
+    within :data:`MAX_ABS_VALUE`.
+
+    Raises
+    ------
+    ConfigError
+        A bad file or array (naming the file, the key ``disturbances.replay`` and the array).
+    SimulationError
+        A missing array, or a length that differs from the simulation's.
+    """
+    path = Path(path)
+    where = str(path)
+    headers = read_headers(path, tuple(needs))
+    for name, h in headers.items():
+        _check_header(h, needs[name], where)
+    rows = {name: (h.shape[0] if len(h.shape) == 2 else 1) for name, h in headers.items()}
+    if len(set(rows.values())) != 1:
+        raise SimulationError(f"{where}: arrays have different numbers of seeds (rows): "
+                              + ", ".join(f"{n} {r}" for n, r in rows.items()))
+    total = sum(8 * int(np.prod(h.shape)) for h in headers.values())
+    if total > MAX_REPLAY_BYTES:
+        raise ConfigError(f"the arrays would take {total / 2**30:.1f} GiB in memory (float64); "
+                          f"at most {MAX_REPLAY_BYTES / 2**30:.0f} GiB of replayed data is read",
+                          where, _KEY)
+    out: dict[str, NDArray[np.float64]] = {}
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            for name in needs:
+                out[name] = np.atleast_2d(np.asarray(data[name], dtype=np.float64))
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error, KeyError):
+        raise ConfigError("cannot read the arrays (truncated or corrupt file)", where,
+                          _KEY) from None
+    for name, arr in out.items():
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            seed, k = (int(i) for i in np.argwhere(bad)[0])
+            raise ConfigError(f"array '{name}' has a non-finite value ({arr[seed, k]}) at seed "
+                              f"row {seed}, sample {k}", where, _KEY)
+        peak = float(np.max(np.abs(arr)))
+        if peak > MAX_ABS_VALUE:
+            raise ConfigError(f"array '{name}' has a value of magnitude {peak:.3g}; allowed at "
+                              f"most {MAX_ABS_VALUE:.0e} (tracks or A)", where, _KEY)
+    return out
