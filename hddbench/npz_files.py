@@ -81,8 +81,8 @@ def _header(zf: zipfile.ZipFile, name: str) -> ArrayHeader:
                 shape, fortran, dtype = npy_format.read_array_header_2_0(fp)
             else:
                 raise ValueError(f"unsupported .npy format version {version}")
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
-        raise _BadHeader(str(exc).split("\n")[0][:120]) from None
+    except Exception as exc:  # noqa: BLE001 - a header is user data: any failure means malformed
+        raise _BadHeader(str(exc).split("\n")[0][:120] or type(exc).__name__) from None
     return ArrayHeader(name, tuple(int(n) for n in shape), np.dtype(dtype), bool(fortran),
                        int(info.file_size))
 
@@ -208,7 +208,7 @@ def read_arrays(path: Path, needs: Mapping[str, int]) -> dict[str, NDArray[np.fl
         with np.load(path, allow_pickle=False) as data:
             for name in needs:
                 out[name] = np.atleast_2d(np.asarray(data[name], dtype=np.float64))
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error, KeyError):
+    except Exception:  # noqa: BLE001 - damaged user data fails in many ways (zlib, CRC, EOF)
         raise ConfigError("cannot read the arrays (truncated or corrupt file)", where,
                           _KEY) from None
     for name, arr in out.items():

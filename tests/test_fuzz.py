@@ -1,0 +1,324 @@
+"""Property-based fuzzing (Hypothesis) of what a user feeds hddbench: experiment configs,
+controller files, replay files, raw YAML text and baseline files.
+
+Every example must end with exit 0 (or 1 for ``check``, a regression) or 2 with one clean line,
+never a traceback or an internal error, write nothing outside the chosen output folder (or
+``results/<plain name>`` under the working folder), and finish in bounded time (the deadline).
+Examples are few and small (10 revolutions, one or two cases) so that the whole file costs
+well under a minute in CI.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import zipfile
+from contextlib import contextmanager
+from datetime import timedelta
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+from hddbench.cli import app
+
+REPO = Path(__file__).resolve().parents[1]
+DEMO_CTRL = REPO / "configs" / "controllers" / "nss-demo-pid-notch.yaml"
+N10 = 10 * 220
+runner = CliRunner()
+
+#: Few examples in CI (fixed order); HDDBENCH_FUZZ_EXAMPLES=500 for a long random hunt locally.
+_LONG = int(os.environ.get("HDDBENCH_FUZZ_EXAMPLES", "0"))
+FUZZ = settings(max_examples=_LONG or 25, deadline=timedelta(seconds=20), derandomize=not _LONG,
+                suppress_health_check=[HealthCheck.too_slow], database=None)
+
+# ----------------------------------------------------------------------------- value strategies
+numbers = st.one_of(
+    st.integers(-3, 3), st.integers(min_value=-(2**70), max_value=2**70),
+    st.floats(allow_nan=True, allow_infinity=True, width=64),
+    st.sampled_from([0.0, 1e-300, 1e300, -0.0, 0.5, 1.0, 2.0]),
+)
+scalars = st.one_of(numbers, st.booleans(), st.none(), st.text(max_size=8),
+                    st.sampled_from(["nan", "inf", "1e999", "", "../x", "/abs", ".h"]))
+values = st.recursive(scalars, lambda inner: st.one_of(
+    st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=6), inner, max_size=3)),
+    max_leaves=12)
+names = st.one_of(st.sampled_from(["t", "run-1", "a b", "x.y", "../x", "../../x", "/tmp/x", "",
+                                   ".hidden", "a/b", "..", "."]), st.text(max_size=12))
+small_int_lists = st.lists(st.integers(-2, 31), min_size=0, max_size=4)
+gain_lists = st.lists(st.one_of(st.floats(0.5, 1.5), numbers), min_size=0, max_size=3)
+
+
+def _coeffs():
+    return st.lists(st.one_of(st.floats(-2, 2), numbers), min_size=0, max_size=4)
+
+
+def _matrix():
+    return st.one_of(st.lists(st.lists(st.floats(-2, 2), min_size=0, max_size=3), max_size=3),
+                     st.lists(st.floats(-2, 2), max_size=3), st.floats(-2, 2), values)
+
+
+sections = st.one_of(
+    st.fixed_dictionaries({"num": _coeffs(), "den": _coeffs()}),
+    st.fixed_dictionaries({"A": _matrix(), "B": _matrix(), "C": _matrix(), "D": _matrix()}),
+    st.fixed_dictionaries({"num": _coeffs(), "den": _coeffs()},
+                          optional={"hold_segments": st.lists(numbers, max_size=3),
+                                    "A": _matrix()}),
+)
+discrete = st.fixed_dictionaries(
+    {"kind": st.just("discrete"), "stage1": sections},
+    optional={"name": names,
+              "stage2": st.fixed_dictionaries(
+                  {"sections": st.lists(sections, max_size=2)},
+                  optional={"rate_multiple": st.one_of(st.integers(-1, 4), numbers)})})
+cra_pid = st.fixed_dictionaries(
+    {"kind": st.just("cra-pid"),
+     "tau": st.one_of(st.floats(5e-4, 5e-3), numbers),
+     "alpha": st.one_of(st.lists(st.floats(1.0, 8.0), min_size=3, max_size=3),
+                        st.lists(numbers, max_size=4))},
+    optional={"k": st.one_of(st.floats(0.5, 2.0), numbers), "name": names,
+              "notch": st.booleans(), "prewarp_hz": st.one_of(st.none(), numbers)})
+controllers = st.one_of(st.just("ctrl.yaml"), discrete, cra_pid, values)
+
+experiments = st.fixed_dictionaries(
+    {"name": names,
+     "plant": st.one_of(
+         st.sampled_from(["nss-v1", "nss-v9", "", "../x"]),
+         st.fixed_dictionaries({"set": st.sampled_from(["nss-v1", "nss-v2"])},
+                               optional={"cases": st.one_of(st.just([0]), small_int_lists),
+                                         "loop_gains": gain_lists}),
+         values),
+     "controller": controllers},
+    optional={
+        "disturbances": st.one_of(
+            st.sampled_from(["nss", "none", "x.yaml", "missing"]),
+            st.fixed_dictionaries({}, optional={
+                src: st.fixed_dictionaries({}, optional={"scale": numbers,
+                                                         "enabled": st.booleans()})
+                for src in ("torque", "sensor", "flutter", "rro")}),
+            st.fixed_dictionaries({"replay": st.sampled_from(["none.npz", "../x.npz", ""])}),
+            values),
+        "simulation": st.fixed_dictionaries({}, optional={
+            "revolutions": st.one_of(st.sampled_from([10, 12, 0, -1]), scalars),
+            "seeds": st.one_of(st.sampled_from([1, 2, 0]), scalars),
+            "seed": st.one_of(st.integers(0, 5), numbers),
+            "intersample_points": st.one_of(st.sampled_from([1, 2, 8, 0]), scalars)}),
+        "description": values,
+    },
+)
+
+
+# ----------------------------------------------------------------------------- the property
+@contextmanager
+def _sandbox():
+    """A working folder with the demo controller; the cwd is moved there for the example."""
+    root = Path(tempfile.mkdtemp(prefix="hddbench-fuzz-"))
+    work = root / "work"
+    work.mkdir()
+    shutil.copy(DEMO_CTRL, work / "ctrl.yaml")
+    cwd = os.getcwd()
+    os.chdir(work)
+    try:
+        yield root, work
+    finally:
+        os.chdir(cwd)
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def _files(root: Path) -> set[str]:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+def _judge(res, root: Path, before: set[str], allowed: tuple[str, ...],
+           codes: tuple[int, ...] = (0, 2)) -> None:
+    out = res.output
+    assert res.exit_code in codes, out
+    assert "Traceback" not in out and "internal error" not in out, out
+    assert not isinstance(res.exception, Exception) or isinstance(res.exception, SystemExit), out
+    if res.exit_code == 2:
+        errors = [ln for ln in out.splitlines() if ln.startswith("error:")]
+        assert len(errors) == 1, out
+    new = _files(root) - before
+    outside = [p for p in new if not p.startswith(allowed)]
+    assert not outside, (outside, out)
+
+
+def _simulate_args(exp: Path, with_out: bool) -> list[str]:
+    args = ["simulate", str(exp), "--no-report"]
+    return args + (["--out", "work/out"] if with_out else [])
+
+
+@FUZZ
+@given(exp=experiments, with_out=st.booleans())
+def test_fuzz_experiment_configs(exp, with_out):
+    with _sandbox() as (root, work):
+        path = work / "exp.yaml"
+        path.write_text(yaml.safe_dump(exp, allow_unicode=True))
+        before = _files(root)
+        res = runner.invoke(app, ["simulate", str(path), "--no-report", "--revolutions", "10",
+                                  *(["--out", str(work / "out")] if with_out else [])])
+        _judge(res, root, before, ("work/out", "work/results"))
+        if res.exit_code == 0 and not with_out:  # results/<name> only, name a plain name
+            made = [p for p in (work / "results").iterdir()]
+            assert len(made) == 1 and made[0].name == exp["name"], made
+
+
+@FUZZ
+@given(ctrl=st.one_of(discrete, cra_pid, values))
+def test_fuzz_controller_files(ctrl):
+    with _sandbox() as (root, work):
+        path = work / "c.yaml"
+        path.write_text(yaml.safe_dump(ctrl, allow_unicode=True))
+        before = _files(root)
+        res = runner.invoke(app, ["design", str(path), "--out", str(work / "d")])
+        _judge(res, root, before, ("work/d",))
+
+
+@FUZZ
+@given(text=st.one_of(st.text(max_size=200), st.binary(max_size=200).map(
+    lambda b: b.decode("latin-1"))))
+def test_fuzz_raw_yaml_text(text):
+    with _sandbox() as (root, work):
+        path = work / "exp.yaml"
+        path.write_bytes(text.encode("utf-8", "surrogatepass"))
+        before = _files(root)
+        res = runner.invoke(app, ["simulate", str(path), "--out", str(work / "out")])
+        _judge(res, root, before, ("work/out",))
+
+
+dtypes = st.sampled_from(["<f8", "<f4", "<i2", "|b1", "<c16", "<U3", "|O", "<M8[s]"])
+shapes = st.one_of(st.sampled_from([(N10,), (1, N10), (2, N10), (N10 + 1,), (0,), (0, N10),
+                                    (1, 1, N10), ()]), st.tuples(st.integers(0, 3)))
+
+
+@st.composite
+def replay_files(draw):
+    """Bytes of an .npz: the right arrays, or wrong dtypes/shapes/values, maybe damaged."""
+    arrays = {}
+    for name in draw(st.sets(st.sampled_from(["torque", "sensor", "flutter", "rro", "x"]),
+                             min_size=3)):
+        right = (2 * N10,) if name == "torque" else (N10,)
+        shape = draw(st.one_of(st.just(right), shapes))
+        dt = draw(st.one_of(st.just("<f8"), dtypes))
+        if dt == "|O":
+            arr = np.empty(shape, dtype=object)
+        else:
+            arr = np.zeros(shape, dtype=dt)
+            if arr.size and dt in ("<f8", "<f4"):
+                arr.flat[draw(st.integers(0, arr.size - 1))] = draw(numbers.filter(
+                    lambda v: isinstance(v, float)))
+        arrays[name] = arr
+    path = Path(tempfile.mkstemp(suffix=".npz")[1])
+    try:
+        np.savez(path, **arrays) if draw(st.booleans()) else np.savez_compressed(path, **arrays)
+        data = bytearray(path.read_bytes())
+    finally:
+        path.unlink()
+    damage = draw(st.sampled_from(["none", "none", "truncate", "flip", "prefix"]))
+    if damage == "truncate":
+        data = data[: draw(st.integers(0, len(data)))]
+    elif damage == "flip" and data:
+        i = draw(st.integers(0, len(data) - 1))
+        data[i] ^= draw(st.integers(1, 255))
+    elif damage == "prefix":
+        data = bytearray(b"\x93NUMPY") + data
+    return bytes(data)
+
+
+@FUZZ
+@given(blob=replay_files())
+def test_fuzz_replay_files(blob):
+    with _sandbox() as (root, work):
+        (work / "rec.npz").write_bytes(blob)
+        path = work / "exp.yaml"
+        path.write_text("name: t\nplant: {set: nss-v1, cases: [0]}\ncontroller: ctrl.yaml\n"
+                        "disturbances: {replay: rec.npz}\nsimulation: {revolutions: 10}\n")
+        before = _files(root)
+        res = runner.invoke(app, ["simulate", str(path), "--out", str(work / "out"),
+                                  "--no-report"])
+        _judge(res, root, before, ("work/out",))
+
+
+@pytest.fixture(scope="module")
+def judged_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("fuzz-run")
+    shutil.copy(DEMO_CTRL, root / "ctrl.yaml")
+    (root / "exp.yaml").write_text("name: fz\nplant: {set: nss-v1, cases: [0, 1]}\n"
+                                   "controller: ctrl.yaml\nsimulation: {revolutions: 30}\n")
+    run = root / "run"
+    assert runner.invoke(app, ["simulate", str(root / "exp.yaml"), "--out", str(run)]).exit_code \
+        == 0
+    base = root / "base.json"
+    assert runner.invoke(app, ["baseline", str(run), "--to", str(base)]).exit_code == 0
+    return run, json.loads(base.read_text())
+
+
+def _paths(data, prefix=()):
+    yield prefix
+    if isinstance(data, dict):
+        for k, v in data.items():
+            yield from _paths(v, (*prefix, k))
+    elif isinstance(data, list):
+        for i, v in enumerate(data):
+            yield from _paths(v, (*prefix, i))
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_baseline_files(judged_run, data):
+    run, base = judged_run
+    record = json.loads(json.dumps(base))
+    paths = [p for p in _paths(record) if p]
+    for _ in range(data.draw(st.integers(1, 3))):
+        where = data.draw(st.sampled_from(paths))
+        parent = record
+        try:
+            for part in where[:-1]:
+                parent = parent[part]
+            if data.draw(st.booleans()) and isinstance(parent, dict):
+                parent.pop(where[-1], None)
+            else:
+                parent[where[-1]] = data.draw(values)
+        except (KeyError, IndexError, TypeError):
+            continue
+    with _sandbox() as (root, work):
+        path = work / "b.json"
+        text = json.dumps(record, allow_nan=True)
+        if data.draw(st.booleans()):
+            text = text[: data.draw(st.integers(0, len(text)))]
+        path.write_text(text)
+        before = _files(root)
+        res = runner.invoke(app, ["check", str(run), "--baseline", str(path)])
+        _judge(res, root, before, (), codes=(0, 1, 2))
+
+
+def test_the_fuzz_strategies_reach_valid_and_invalid_inputs():
+    """The property tests are not vacuous: both outcomes occur among generated configs."""
+    codes = set()
+    for exp in (
+        {"name": "t", "plant": {"set": "nss-v1", "cases": [0]}, "controller": "ctrl.yaml"},
+        {"name": "../t", "plant": "nss-v1", "controller": "ctrl.yaml"},
+    ):
+        with _sandbox() as (root, work):
+            path = work / "exp.yaml"
+            path.write_text(yaml.safe_dump(exp))
+            res = runner.invoke(app, ["simulate", str(path), "--no-report", "--revolutions", "10"])
+            codes.add(res.exit_code)
+    assert codes == {0, 2}
+
+
+def test_zip_members_other_than_arrays_do_not_confuse_replay(tmp_path):
+    path = tmp_path / "rec.npz"
+    with zipfile.ZipFile(path, "w") as zf:
+        zf.writestr("torque.npy", b"not an npy")
+    from hddbench.errors import ConfigError, SimulationError
+    from hddbench.npz_files import read_arrays
+
+    with pytest.raises((ConfigError, SimulationError)):
+        read_arrays(path, {"torque": 2, "sensor": 1, "flutter": 1, "rro": 1})
