@@ -404,6 +404,7 @@ def check(
         0: "[green]all within tolerance[/]",
         1: "[bold red]REGRESSION[/]",
         2: "[bold red]cannot judge (unusable input)[/]",
+        3: "[bold red]internal error (see the message above)[/]",
     }
     console.print(f"check --all: {len(outcomes)} experiment(s): {verdicts[code]}")
     raise typer.Exit(code)

@@ -14,8 +14,6 @@ from __future__ import annotations
 import errno
 import logging
 import sys
-import tempfile
-import traceback
 from typing import Any
 
 import typer
@@ -23,7 +21,7 @@ import typer.core
 from rich.console import Console
 from rich.text import Text
 
-from .errors import EXIT_INTERNAL, EXIT_USER, HddbenchError
+from .errors import EXIT_INTERNAL, EXIT_USER, HddbenchError, save_traceback
 
 try:  # typer >= 0.2x ships its own copy of click
     from typer._click import exceptions as _cx
@@ -40,22 +38,6 @@ _NO_ARGS = getattr(_cx, "NoArgsIsHelpError", None)
 def _line(console: Console, label: str, message: str, style: str = "bold red") -> None:
     console.print(Text.assemble((label, style), " ", message), highlight=False, soft_wrap=True,
                   emoji=False, markup=False)
-
-
-def save_traceback(exc: BaseException) -> str | None:
-    """Write ``exc``'s traceback (and the command line) to a temporary file; its path or None."""
-    try:
-        with tempfile.NamedTemporaryFile(
-            "w", prefix="hddbench-traceback-", suffix=".txt", delete=False, encoding="utf-8"
-        ) as fh:
-            from . import __version__
-
-            fh.write(f"hddbench {__version__}, python {sys.version.split()[0]}\n")
-            fh.write("command: " + " ".join(sys.argv) + "\n\n")
-            fh.write("".join(traceback.format_exception(type(exc), exc, exc.__traceback__)))
-            return fh.name
-    except OSError:
-        return None
 
 
 def report_error(exc: BaseException, console: Console) -> int:

@@ -7,6 +7,10 @@ library caller can catch ``ValueError`` as usual.
 
 from __future__ import annotations
 
+import sys
+import tempfile
+import traceback
+
 __all__ = [
     "EXIT_REGRESSION",
     "EXIT_USER",
@@ -16,6 +20,7 @@ __all__ = [
     "DesignError",
     "SimulationError",
     "ResultsError",
+    "save_traceback",
 ]
 
 
@@ -67,3 +72,20 @@ class SimulationError(HddbenchError, RuntimeError):
 
 class ResultsError(HddbenchError, RuntimeError):
     """A results folder is missing, incomplete, or of another api_version."""
+
+
+def save_traceback(exc: BaseException) -> str | None:
+    """Write ``exc``'s traceback (and the command line) to a file in the system's temporary
+    folder, for a bug report; its path, or None when it cannot be written."""
+    try:
+        with tempfile.NamedTemporaryFile(
+            "w", prefix="hddbench-traceback-", suffix=".txt", delete=False, encoding="utf-8"
+        ) as fh:
+            from . import __version__
+
+            fh.write(f"hddbench {__version__}, python {sys.version.split()[0]}\n")
+            fh.write("command: " + " ".join(sys.argv) + "\n\n")
+            fh.write("".join(traceback.format_exception(type(exc), exc, exc.__traceback__)))
+            return fh.name
+    except OSError:
+        return None

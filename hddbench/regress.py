@@ -39,7 +39,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .config import StrictModel, load_yaml, validate
-from .errors import ConfigError, HddbenchError, ResultsError
+from .errors import EXIT_INTERNAL, ConfigError, HddbenchError, ResultsError, save_traceback
 from .metrics import METRICS
 from .output_folders import name_problem
 from .registry import unknown_name_message
@@ -635,12 +635,14 @@ class CheckOutcome:
     comparison: Comparison | None = None
     error: str | None = None
     updated: bool = False
+    internal: bool = False  # the error is a bug in hddbench (exit code 3), not the input
 
     @property
     def exit_code(self) -> int:
-        """2 on unusable input, 1 on regression, 0 otherwise (always 0 after ``--update``)."""
+        """2 on unusable input (3 on an internal error), 1 on regression, 0 otherwise (always 0
+        after ``--update``)."""
         if self.error is not None:
-            return 2
+            return EXIT_INTERNAL if self.internal else 2
         if self.updated or self.comparison is None:
             return 0
         return self.comparison.exit_code
@@ -750,9 +752,14 @@ def check_experiment(
             return check_run(run_dir, path, tolerances, update=update)
     except HddbenchError as exc:
         return CheckOutcome(name, path, error=str(exc))
+    except Exception as exc:  # noqa: BLE001 - one broken experiment must not stop the gate
+        saved = save_traceback(exc)
+        return CheckOutcome(name, path, error=f"internal error: {type(exc).__name__}: {exc} (a bug "
+                            f"in hddbench; the traceback is saved in {saved})", internal=True)
 
 
 def overall_exit_code(outcomes: list[CheckOutcome]) -> int:
-    """1 if any outcome regressed, else 2 if any input was unusable, else 0."""
+    """1 if any outcome regressed, else 3 if any hit an internal error, else 2 if any input was
+    unusable, else 0."""
     codes = {o.exit_code for o in outcomes}
-    return 1 if 1 in codes else 2 if 2 in codes else 0
+    return next((c for c in (1, EXIT_INTERNAL, 2) if c in codes), 0)

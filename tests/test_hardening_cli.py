@@ -91,3 +91,28 @@ def test_check_all_reports_an_unusable_experiment_and_goes_on(tmp_path):
     assert "a-broken.yaml" in res.output and "not UTF-8" in res.output
     assert "b-good: baseline rewritten" in res.output and (base / "b-good.json").exists()
     assert "Traceback" not in res.output
+
+
+def test_check_all_goes_on_after_an_internal_error_and_exits_3(tmp_path, monkeypatch):
+    import hddbench.run
+
+    ci = tmp_path / "ci"
+    ci.mkdir()
+    shutil.copy(CONFIGS / "controllers" / "nss-demo-pid-notch.yaml", tmp_path / "ctrl.yaml")
+    for name in ("a", "b"):
+        (ci / f"{name}.yaml").write_text(
+            f"name: {name}\nplant: {{set: nss-v1, cases: [0]}}\ncontroller: ../ctrl.yaml\n"
+            "simulation: {revolutions: 30}\n")
+    real = hddbench.run.run_experiment
+
+    def first_one_breaks(cfg, *a, **k):
+        if cfg.name == "a":
+            raise IndexError("boom")
+        return real(cfg, *a, **k)
+
+    monkeypatch.setattr(hddbench.run, "run_experiment", first_one_breaks)
+    res = runner.invoke(app, ["check", "--all", str(ci), "--baselines", str(tmp_path / "bl"),
+                              "--update"])
+    assert res.exit_code == 3, res.output
+    assert "internal error: IndexError: boom" in res.output and "traceback is saved in" in res.output
+    assert (tmp_path / "bl" / "b.json").exists() and not (tmp_path / "bl" / "a.json").exists()
