@@ -114,5 +114,6 @@ def test_check_all_goes_on_after_an_internal_error_and_exits_3(tmp_path, monkeyp
     res = runner.invoke(app, ["check", "--all", str(ci), "--baselines", str(tmp_path / "bl"),
                               "--update"])
     assert res.exit_code == 3, res.output
-    assert "internal error: IndexError: boom" in res.output and "traceback is saved in" in res.output
+    assert "internal error: IndexError: boom" in res.output
+    assert "traceback is saved in" in res.output
     assert (tmp_path / "bl" / "b.json").exists() and not (tmp_path / "bl" / "a.json").exists()

@@ -53,8 +53,8 @@ BAD_CONFIGS = {
                    ["disturbances.torque.scale", "less than or equal to 1000"]),
     "nan loop gain": ("name: t\nplant: {set: nss-v1, loop_gains: [1.0, .nan]}\n"
                       "controller: ctrl.yaml\n", ["plant.loop_gains.1", "finite"]),
-    "huge loop gain": ("name: t\nplant: {set: nss-v1, loop_gains: [1.0e9]}\ncontroller: ctrl.yaml\n",
-                       ["plant.loop_gains", "<= 100"]),
+    "huge loop gain": ("name: t\nplant: {set: nss-v1, loop_gains: [1.0e9]}\n"
+                       "controller: ctrl.yaml\n", ["plant.loop_gains", "<= 100"]),
     "duplicate loop gains": ("name: t\nplant: {set: nss-v1, loop_gains: [1.0, 1.0]}\n"
                              "controller: ctrl.yaml\n", ["plant.loop_gains", "once"]),
     "empty cases": ("name: t\nplant: {set: nss-v1, cases: []}\ncontroller: ctrl.yaml\n",
@@ -363,7 +363,7 @@ def test_a_tampered_resume_chunk_is_recomputed_not_used(tmp_path, caplog):
     cfg = load_experiment(CONFIGS / "experiments" / "nss-v1-demo.yaml").with_simulation(
         revolutions=30)
     plan = plan_sweep(cfg, parse_perturb("loop_gain=0.9:1.1:4"), chunk_size=2)
-    ref = run_sweep(plan, tmp_path / "ref", plots=False)
+    run_sweep(plan, tmp_path / "ref", plots=False)
 
     class DiesAfterOne(LocalExecutor):
         def run(self, ctx, chunks):
