@@ -83,8 +83,10 @@ def sweep_seek_command(experiment: Path, perturb: str, *, out: Path | None, exec
         raise ConfigError("a seek sweep runs in process (--executor local, no --resume): a "
                           "seek case takes milliseconds", "--executor" if executor != "local"
                           else "--resume")
+    from ..output_folders import default_folder
+
     cfg = load_seek_experiment(experiment)
-    out_dir = out or Path("results") / f"{cfg.name}-sweep"
+    out_dir = out or default_folder(cfg.name, suffix="-sweep", source=cfg.source, key="name")
     summary = run_seek_sweep(cfg, perturb, out_dir, chunk_size=chunk_size, force=force,
                              plots=plots)
     t = Table(title=f"seek sweep: {summary['cases']} cases, {summary['elapsed_s']:.2f} s")
@@ -110,6 +112,7 @@ def design_seek_command(experiment: Path, *, out: Path | None, force: bool, cons
     from scipy.io import savemat
 
     from ..loop import close_loop
+    from ..output_folders import default_folder
     from ..results import atomic_directory, write_json
     from ..run import design_controller
     from .config import load_seek_experiment
@@ -121,8 +124,8 @@ def design_seek_command(experiment: Path, *, out: Path | None, force: bool, cons
     timing = cfg.plants.timing
     loops = [close_loop(p, ctrl, timing, 1) for p in cfg.plants] if ctrl is not None else None
     rec = seek_design_record(cfg, ctrl, loops, ffs)
-    out_dir = out or Path("results") / f"design-{cfg.name}"
-    with atomic_directory(out_dir, force) as tmp:
+    out_dir = out or default_folder(cfg.name, "design-", source=cfg.source, key="name")
+    with atomic_directory(out_dir, force, kind="design") as tmp:
         write_json(tmp / "design.json", rec)
         write_feedforward_csv(tmp / "feedforward.csv", ffs)
         if ctrl is not None:

@@ -109,7 +109,7 @@ def run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, *, chunk_size: 
     key = config_hash(resolved)
     summary = {"task": "seek", "cases": len(cases), "inputs": [si.label for si in inputs],
                "by_input": by_input, "elapsed_s": elapsed}
-    with atomic_directory(out_dir, force) as tmp:
+    with atomic_directory(out_dir, force, kind="sweep") as tmp:
         (tmp / "config.yaml").write_text(yaml.safe_dump(cfg.resolved(), sort_keys=False))
         (tmp / "perturbation.yaml").write_text(yaml.safe_dump(spec.canonical(), sort_keys=False))
         write_json(tmp / "sweep.json", {"config_hash": key, "rows": rows})
