@@ -472,7 +472,10 @@ def rebuild_report(run_dir: Path) -> Path:
             "it without --no-report, or with --margins, to make a report"
         )
     read_run(run_dir, RUN_INPUTS)
-    check_run_files(run_dir)  # errors name the user's folder, not the staged copy
+    if _problem_of(run_dir) is None:  # errors name the user's folder, not the staged copy
+        check_run_files(run_dir)
+    else:
+        _check_arrays(run_dir)
     # the staged copy keeps every stored file, so a complete run folder of this api_version
     # (read_run above) may be rebuilt even when it predates the output marker
     with atomic_directory(run_dir, force=True, require_marker=False) as tmp:
@@ -484,14 +487,19 @@ def rebuild_report(run_dir: Path) -> Path:
     return run_dir / "report.md"
 
 
-def check_run_files(folder: Path) -> RunData:
-    """Read a run folder's stored files as the report does, refusing corrupt ones (naming them)."""
+def _check_arrays(folder: Path) -> None:
+    """Refuse a corrupt, truncated or object-holding ``pes.npz``/``analysis.npz`` (naming it)."""
     from .npz_files import check_stored_npz
 
-    folder = Path(folder)
     for name in ("pes.npz", "analysis.npz"):
-        if (folder / name).exists():
-            check_stored_npz(folder / name)
+        if (Path(folder) / name).exists():
+            check_stored_npz(Path(folder) / name)
+
+
+def check_run_files(folder: Path) -> RunData:
+    """Read a run folder's stored files as the report does, refusing corrupt ones (naming them)."""
+    folder = Path(folder)
+    _check_arrays(folder)
     data = load_run_data(folder)
     if not isinstance(data.metrics, dict) or not isinstance(data.design, dict):
         raise ResultsError(f"{folder}: metrics.json or design.json is not a JSON object")
