@@ -25,8 +25,8 @@ from numpy.typing import NDArray
 
 from .errors import ConfigError, SimulationError
 
-__all__ = ["ArrayHeader", "read_headers", "read_arrays", "check_stored_npz", "MAX_ABS_VALUE",
-           "MAX_REPLAY_BYTES"]
+__all__ = ["ArrayHeader", "read_headers", "read_arrays", "read_table_arrays", "check_stored_npz",
+           "MAX_ABS_VALUE", "MAX_REPLAY_BYTES"]
 
 #: Largest magnitude of a replayed value (tracks or A): beyond it the data is not a recording.
 MAX_ABS_VALUE = 1.0e6
@@ -112,6 +112,48 @@ def read_headers(path: Path, names: tuple[str, ...]) -> dict[str, ArrayHeader]:
                 raise ConfigError(f"array '{name}' has no valid .npy header ({exc})", where,
                                   _KEY) from None
     return out
+
+
+def read_table_arrays(path: Path, source: str, key: str) -> dict[str, NDArray[np.float64]]:
+    """Every array of a user's ``.npz`` table as float64, flattened, after header checks.
+
+    Each array must be real (float or integer), at most 2-D, not empty, stored with the size
+    its header declares, and all of them together at most :data:`MAX_REPLAY_BYTES` as float64;
+    values are not judged here (the caller knows their meaning).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``source``, ``key`` and the array.
+    """
+    path = Path(path)
+    where = f"{path.name}"
+    try:
+        with _open_zip(path) as zf:
+            names = [n[:-4] for n in zf.namelist() if n.endswith(".npy")]
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc.detail}", source, key) from None
+    try:
+        headers = read_headers(path, tuple(names))
+        for h in headers.values():
+            if h.shape:
+                _check_header(h, h.shape[-1], where)
+            else:  # a single number: only its kind matters
+                _check_header(ArrayHeader(h.name, (1,), h.dtype, False, h.dtype.itemsize), 1,
+                              where)
+    except (ConfigError, SimulationError) as exc:
+        detail = exc.detail if isinstance(exc, ConfigError) else str(exc)
+        raise ConfigError(f"{where}: {detail}", source, key) from None
+    total = sum(8 * int(np.prod(h.shape)) for h in headers.values())
+    if total > MAX_REPLAY_BYTES:
+        raise ConfigError(f"{where}: the arrays would take {total / 2**30:.1f} GiB in memory",
+                          source, key)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {n: np.asarray(data[n], dtype=np.float64).ravel() for n in names}
+    except Exception:  # noqa: BLE001 - damaged user data fails in many ways
+        raise ConfigError(f"{where}: cannot read the arrays (truncated or corrupt file)", source,
+                          key) from None
 
 
 def check_stored_npz(path: Path) -> None:

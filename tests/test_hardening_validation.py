@@ -387,3 +387,26 @@ def test_a_tampered_resume_chunk_is_recomputed_not_used(tmp_path, caplog):
     assert "fails its checksum" in caplog.text
     assert 0 in res.computed and res.reused == []
     assert (out / "sweep.csv").read_bytes() == (tmp_path / "ref" / "sweep.csv").read_bytes()
+
+
+@pytest.mark.parametrize("bad, fragment", [
+    (lambda: {"u": np.zeros(8, complex)}, "holds complex"),
+    (lambda: {"u": np.zeros(8, bool)}, "holds boolean"),
+    (lambda: {"u": np.array([{}], object)}, "Python objects"),
+    (lambda: {"u": np.zeros((2, 2, 2))}, "is 3-D"),
+])
+def test_a_seek_feedforward_npz_table_is_checked_from_its_headers(tmp_path, bad, fragment):
+    from hddbench.errors import ConfigError
+    from hddbench.seek.feedforward import read_table
+
+    path = tmp_path / "ff.npz"
+    np.savez(path, **bad())
+    with pytest.raises(ConfigError, match=fragment) as err:
+        read_table(path, "exp.yaml", "feedforward.0")
+    assert err.value.key == "feedforward.0.file" and "allow_pickle" not in str(err.value)
+    np.savez(path, u=np.arange(4.0), ts=np.float64(1e-4))
+    got = read_table(path, "exp.yaml", "feedforward.0")
+    assert got["u"].tolist() == [0.0, 1.0, 2.0, 3.0] and got["ts"].tolist() == [1e-4]
+    path.write_bytes(b"PK\x03\x04 damaged")
+    with pytest.raises(ConfigError, match="not a readable .npz"):
+        read_table(path, "exp.yaml", "feedforward.0")

@@ -71,9 +71,10 @@ class FeedforwardInput:
 def read_table(path: Path, source: str, key: str) -> dict[str, NDArray[np.float64]]:
     """Columns of a ``.csv`` (header row, ``#`` comment lines) or arrays of a ``.npz``."""
     try:
-        if path.suffix == ".npz":
-            with np.load(path) as z:
-                return {k: np.asarray(z[k], float).ravel() for k in z.files}
+        if path.suffix == ".npz":  # headers checked first: real arrays only (hddbench.npz_files)
+            from ..npz_files import read_table_arrays
+
+            return read_table_arrays(path, source, f"{key}.file")
         lines = [ln for ln in path.read_text().splitlines() if ln.strip() and
                  not ln.lstrip().startswith("#")]
         data = np.genfromtxt(io.StringIO("\n".join(lines)), delimiter=",", names=True,
