@@ -36,7 +36,7 @@ from hddbench.run import design_controller, run_experiment
 from hddbench.simulate import simulate_loops
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "configs" / "experiments"
-REPEATS = 5
+REPEATS = 3
 
 
 def best(fn, repeats: int = REPEATS) -> float:

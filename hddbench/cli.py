@@ -593,6 +593,8 @@ def tune(
         [], "--constraint", help="METRIC[:worst|mean]>=X or <=X, e.g. gain_margin_db:worst>=3"
     ),
     budget: int = typer.Option(200, "--budget", min=1, help="predictor evaluations"),
+    revolutions: int | None = typer.Option(None, "--revolutions", min=1, help="override"),
+    seeds: int | None = typer.Option(None, "--seeds", min=1, help="number of seeds (override)"),
     seed: int = typer.Option(0, "--seed", min=0, help="optimiser seed (same seed: same search)"),
     candidates: int = typer.Option(3, "--candidates", min=1, help="best designs simulated"),
     out: Path | None = typer.Option(None, "--out", help="folder (default results/<name>-tuned)"),
@@ -603,6 +605,7 @@ def tune(
     from .tune.command import run_tune_command
 
     run_tune_command(experiment, vary, objective, constraint, budget=budget, seed=seed,
+                     revolutions=revolutions, seeds=seeds,
                      candidates=candidates, out=out, force=force, report=report,
                      console=console, err_console=err_console)
 

@@ -179,3 +179,42 @@ def test_tune_reports_an_infeasible_search(tmp_path):
     assert "phase_margin_deg:worst>=89 missed by" in res.output
     assert (out / "trace.csv").exists() and (out / "tradeoff.png").exists()
     assert not (out / "metrics.json").exists()
+
+
+def _predicted_with_margins(name):
+    import warnings
+
+    from hddbench.loop import close_loop
+    from hddbench.predict import predict_experiment
+    from hddbench.run import design_controller
+    from hddbench.tune.evaluate import loop_margins
+
+    cfg = load_experiment(EXPERIMENTS / name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ctrl = design_controller(cfg.controller, cfg.plants)
+    Ts = cfg.plants.timing.sample_time
+    loops = [close_loop(p, ctrl, cfg.plants.timing, 8) for p in cfg.plants]
+    pred = predict_experiment(cfg, loops=loops).metrics
+    margins = [loop_margins(lp, Ts) for lp in loops if lp.stable]
+    return pred, margins
+
+
+@pytest.mark.slow
+def test_tuned_designs_meet_their_targets():
+    """The configs under configs/*/tuned/ keep the README's claims (predicted, 5 seeds)."""
+    demo, _ = _predicted_with_margins("nss-v1-demo.yaml")
+    pid, m = _predicted_with_margins("tuned/pid-notch.yaml")
+    assert pid["summary"]["stable_cases"] == 30
+    assert min(x["gain_margin_db"] for x in m) >= 3.0
+    assert min(x["phase_margin_deg"] for x in m) >= 30.0
+    assert pid["summary"]["mean"]["nrpe_3sigma"] < min(8.30, demo["summary"]["mean"]["nrpe_3sigma"])
+    assert pid["summary"]["worst"]["nrpe_3sigma"] < 9.35
+    k125, _ = _predicted_with_margins("cra-k1.25.yaml")
+    cra, _ = _predicted_with_margins("tuned/cra-pid.yaml")
+    assert k125["summary"]["stable_cases"] == 26 and cra["summary"]["stable_cases"] == 30
+    assert cra["summary"]["mean"]["nrpe_3sigma"] <= k125["summary"]["mean"]["nrpe_3sigma"]
+    sd, m = _predicted_with_margins("tuned/sdhinf-uniform-2.yaml")
+    assert sd["summary"]["stable_cases"] == 30
+    assert min(x["gain_margin_db"] for x in m) >= 5.0
+    assert min(x["phase_margin_deg"] for x in m) >= 30.0

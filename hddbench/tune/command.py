@@ -27,6 +27,8 @@ def run_tune_command(
     budget: int,
     seed: int,
     candidates: int,
+    revolutions: int | None = None,
+    seeds: int | None = None,
     out: Path | None,
     force: bool,
     report: bool,
@@ -37,7 +39,7 @@ def run_tune_command(
     from ..config import load_experiment
     from ..results import ResultsError
 
-    cfg = load_experiment(experiment)
+    cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     if cfg.replay_path is not None or cfg.disturbances is None:
         raise ConfigError(
             "tune predicts from the disturbance model; recorded sequences have none",
@@ -61,6 +63,8 @@ def run_tune_command(
     space = SearchSpace(data, params)
     command = {
         "experiment": str(experiment),
+        "revolutions": cfg.simulation.revolutions,
+        "seeds": cfg.simulation.seeds,
         "vary": [p.spec for p in params],
         "objective": obj.label,
         "constraints": [c.label for c in cons],

@@ -1,11 +1,16 @@
-# CRA-PID of the first seed paper (Chaoraingern et al.): tau = 0.0016 s, alpha = (1.2, 6, 6), k = 1.25 (eq. 39: a3 k^3, a2 k^5, a1 k^6, a0 k^6).
-# Design model: Pn of nss-v1 (eq. 34); Tustin at Ts (eq. 40); followed by the benchmark's
-# Ts/2 notch stage (the paper's Fig. 7 is the toolbox model).
+# Tuned by hddbench tune: nrpe_3sigma:mean 
+# values: controller.tau = 0.0023337, controller.alpha.0 = 1.3639, controller.alpha.1 = 7.21979, controller.alpha.2 = 4.12315, controller.k = 1.29668
+# simulated nrpe_3sigma:mean = 8.2263
 kind: cra-pid
-name: cra-pid
-plant: nss-v1
-tau: 0.0016
-alpha: [1.2, 6.0, 6.0]
-k: 1.25
+name: cra-pid-k1.25-tuned
+tau: 0.0023337024478042832
+alpha:
+- 1.363904746197353
+- 7.219788633873288
+- 4.123145775413731
+k: 1.296684213998883
 scaling: paper-eq39
+prewarp_hz: null
 notch: true
+solver: auto
+plant: nss-v1
