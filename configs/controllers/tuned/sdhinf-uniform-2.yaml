@@ -1,6 +1,6 @@
 # Tuned by hddbench tune: nrpe_3sigma:mean --constraint gain_margin_db:worst>=5 --constraint phase_margin_deg:worst>=30
-# values: controller.qe = 4874.94, controller.eta = 83.2707, controller.design_model.zeta.1 = 0.0789052, controller.omega2 = 23592.4, controller.wt_sections.2.zeta_den = 0.104531
-# simulated nrpe_3sigma:mean = 8.7914
+# values: controller.qe = 4723.92, controller.beta = 16096.9, controller.eta = 50.3329, controller.design_model.zeta.1 = 0.0999666, controller.wt_sections.3.zeta_den = 0.185288
+# simulated nrpe_3sigma:mean = 8.6627
 kind: sdhinf
 name: sdhinf-nss-v1-uniform-2-tuned
 description: SD-Hinf servo for nss-v1, uniform-2 implementation of its GHF (Nf = 32)
@@ -12,16 +12,16 @@ design_model:
   - 3
   zeta:
   - 0.5
-  - 0.07890524684829028
+  - 0.09996660246447724
   - 0.1
-qe: 4874.939576362974
+qe: 4723.920123454622
 eps: null
 alpha: 62831.853071795864
-beta: 20943.951023931953
+beta: 16096.924636747393
 zeta1: 0.7
 omega1: 9424.77796076938
 zeta2: 0.7
-omega2: 23592.430744903133
+omega2: 25132.741228718343
 k3: 6283.185307179587
 omega3: 125663.70614359173
 wt_sections:
@@ -35,13 +35,13 @@ wt_sections:
   omega_den: 25132.741228718343
 - zeta_num: 0.3
   omega_num: 31415.926535897932
-  zeta_den: 0.10453142825756369
+  zeta_den: 0.075
   omega_den: 31415.926535897932
 - zeta_num: 0.3
   omega_num: 45238.93421169302
-  zeta_den: 0.1
+  zeta_den: 0.18528756906220592
   omega_den: 45238.93421169302
-eta: 83.27072559980523
+eta: 50.332900481440795
 g: 1.0
 d: 1000.0
 sensor_noise: 0.1
