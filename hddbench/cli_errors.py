@@ -14,6 +14,7 @@ from __future__ import annotations
 import errno
 import logging
 import sys
+import warnings
 from typing import Any
 
 import typer
@@ -92,7 +93,11 @@ class OneLineErrorGroup(typer.core.TyperGroup):
         kwargs["standalone_mode"] = False
         _install_warnings(self.err_console)
         try:
-            rv = super().main(*args, **kwargs)
+            with warnings.catch_warnings():
+                # floating-point notes (overflow, invalid value) name source lines, not the
+                # user's input; the outcome is judged and reported in words
+                warnings.filterwarnings("ignore", category=RuntimeWarning)
+                rv = super().main(*args, **kwargs)
         except _cx.UsageError as exc:
             if _NO_ARGS is not None and isinstance(exc, _NO_ARGS):
                 typer.echo(exc.format_message(), err=True)

@@ -79,6 +79,12 @@ def design_controller(spec: ControllerSpec, plants: PlantSet | None = None) -> C
         if str(exc).startswith(spec.source):
             raise
         raise DesignError(f"{spec.source}: {exc}") from None
+    except (np.linalg.LinAlgError, FloatingPointError, OverflowError) as exc:
+        # the designer's numerics broke down on these parameters (e.g. an overflow to inf)
+        raise DesignError(
+            f"{spec.source}: the {spec.kind} design failed numerically ({exc}); check the "
+            "magnitudes of its parameters"
+        ) from None
     if plants is not None and not np.isclose(
         ctrl.sample_time, plants.timing.sample_time, rtol=1e-9, atol=0
     ):

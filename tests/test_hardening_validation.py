@@ -410,3 +410,14 @@ def test_a_seek_feedforward_npz_table_is_checked_from_its_headers(tmp_path, bad,
     path.write_bytes(b"PK\x03\x04 damaged")
     with pytest.raises(ConfigError, match="not a readable .npz"):
         read_table(path, "exp.yaml", "feedforward.0")
+
+
+@pytest.mark.parametrize("params", ["tau: 1.0e+300\nalpha: [1.2, 6, 6]",
+                                    "tau: 0.0016\nalpha: [1.0e+300, 6, 6]",
+                                    "tau: 1.0e-300\nalpha: [1.2, 6, 6]"])
+def test_a_design_that_breaks_down_numerically_is_a_design_error(tmp_path, params):
+    (tmp_path / "c.yaml").write_text(f"kind: cra-pid\nname: c\n{params}\n")
+    res = runner.invoke(app, ["design", str(tmp_path / "c.yaml"), "--out", str(tmp_path / "d")])
+    text = _one_line(res)
+    assert text.startswith(f"error: {tmp_path / 'c.yaml'}") and "RuntimeWarning" not in text
+    assert not (tmp_path / "d").exists()
