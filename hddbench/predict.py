@@ -606,6 +606,14 @@ def predict_experiment(
 
     if phases not in PHASES:
         raise ConfigError(f"unknown phases '{phases}' (allowed: {', '.join(PHASES)})", "--phases")
+    problem = getattr(cfg.plants, "problem", "nss")
+    if problem != "nss":
+        raise ConfigError(
+            f"predict models the NSS track-following disturbances and figures; plant set "
+            f"'{cfg.plants.name}' is of the '{problem}' problem: simulate it instead",
+            cfg.source,
+            "plant",
+        )
     if cfg.replay_path is not None or cfg.disturbances is None:
         raise ConfigError(
             "predict needs a generated disturbance set (recorded sequences have no noise model); "

@@ -220,3 +220,9 @@ def test_cli_predict(tmp_path):
     bad = CliRunner().invoke(app, ["predict", exp, "--phases", "foo"])
     assert bad.exit_code == 2
     assert "unknown phases 'foo'" in bad.output
+
+
+def test_other_problems_are_refused():
+    """The predictor models the NSS track-following problem only: IEEJ is refused in words."""
+    with pytest.raises(ConfigError, match="'ieej-ds' problem"):
+        pr.predict_experiment(load_experiment(EXPERIMENTS / "ieej-ds-example.yaml"))

@@ -40,6 +40,14 @@ def run_tune_command(
     from ..results import ResultsError
 
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
+    problem = getattr(cfg.plants, "problem", "nss")
+    if problem != "nss":
+        raise ConfigError(
+            f"tune predicts the NSS track-following figures; plant set '{cfg.plants.name}' is "
+            f"of the '{problem}' problem",
+            cfg.source,
+            "plant",
+        )
     if cfg.replay_path is not None or cfg.disturbances is None:
         raise ConfigError(
             "tune predicts from the disturbance model; recorded sequences have none",
