@@ -42,11 +42,16 @@ EVALUATION_SKIP_S = 0.010
 
 @dataclass(frozen=True)
 class MetricInfo:
-    """Unit and direction of a figure (``lower`` or ``higher`` is better)."""
+    """Unit and direction of a figure (``lower`` or ``higher`` is better).
+
+    ``undefined_is_worst``: an undefined value (None) is worse than every number, as for a
+    seek that never settles; otherwise None means "not defined" (a margin without a crossing).
+    """
 
     unit: str
     better: str
     description: str
+    undefined_is_worst: bool = False
 
 
 METRICS: dict[str, MetricInfo] = {
@@ -70,7 +75,8 @@ METRICS: dict[str, MetricInfo] = {
     ),
     # short seeking (hddbench.seek.evaluate: the toolbox's evseek)
     "seek_time_ms": MetricInfo("ms", "lower", "time after which the head stays within +-0.1 "
-                               "track of the target"),
+                               "track of the target (None: never settles)",
+                               undefined_is_worst=True),
     "overshoot_track": MetricInfo("track", "lower", "largest excursion past the target"),
     "residual_peak": MetricInfo("track", "lower", "peak |FFT| of the residual vibration (seek "
                                 "time + 10 ms, zero-padded to 2^14) in the resonance band"),

@@ -15,7 +15,9 @@ allowed change is ``atol + rtol |b|`` (in the metric's unit); the run is *worse 
 
 A case stable in the baseline and unstable in the run is a regression.  A figure defined on
 one side and undefined (None, e.g. a margin without a crossing) on the other cannot be judged:
-the comparison is completed and its exit code is 2.  Input that cannot be judged at all
+the comparison is completed and its exit code is 2; except for a metric whose undefined value
+is its worst (``MetricInfo.undefined_is_worst``: a seek that never settles), where losing the
+value is a regression and gaining one an improvement.  Input that cannot be judged at all
 raises :class:`~hddbench.errors.ResultsError` (exit code 2): another results ``api_version``,
 a config changed since the baseline (another config hash), different cases, a metric of the
 baseline missing in the run or of the run missing in the baseline (a figure deleted from a
@@ -429,10 +431,12 @@ class FigureCheck:
     def describe(self) -> str:
         """One line: metric, where, values, change and the allowed change."""
         head = f"{self.metric} [{self.unit}, {self.better} is better] on {self.where}: "
-        if self.status == "undefined":
+        if self.baseline is None or self.run is None:
             side = "the run" if self.run is None else "the baseline"
             value = self.baseline if self.run is None else self.run
-            return head + f"{value:.6g} on one side, undefined (None) in {side}: cannot judge"
+            if self.status == "undefined":
+                return head + f"{value:.6g} on one side, undefined (None) in {side}: cannot judge"
+            return head + f"{value:.6g} on one side, undefined (None, the worst) in {side}"
         rel = self.relative_change
         pct = f" ({100 * rel:+.2f} %)" if rel is not None else ""
         return head + (
@@ -582,8 +586,10 @@ def compare(
                 continue
             if b is None or r is None:
                 info = METRICS[name]
+                status = ("undefined" if not info.undefined_is_worst
+                          else "regressed" if r is None else "improved")
                 fig = FigureCheck(
-                    "case", label, name, info.unit, info.better, b, r, None, None, "undefined"
+                    "case", label, name, info.unit, info.better, b, r, None, None, status
                 )
             else:
                 fig = _judge("case", label, name, b, r, tolerances.for_metric(name))

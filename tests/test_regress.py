@@ -578,3 +578,21 @@ def test_figure_undefined_on_one_side_cannot_be_judged(monkeypatch):
     )
     run["cases"][0]["gain_margin_db"] = 5.0  # 6 -> 5 dB: worse by 1 dB > 0.12 dB allowed
     assert compare(run, base).exit_code == 1
+
+
+def test_seek_that_no_longer_settles_is_a_regression():
+    """seek_time_ms None (never settles) is its worst value: losing it is a regression, exit 1."""
+    assert METRICS["seek_time_ms"].undefined_is_worst
+    base = _snap({"a": [0.5], "b": [0.9]}, "seek_time_ms", "lower")
+    run = _snap({"a": [0.5], "b": [0.9]}, "seek_time_ms", "lower")
+    run["cases"][1]["seek_time_ms"] = None
+    cmp = compare(run, base)
+    assert cmp.regressed and cmp.exit_code == 1
+    assert cmp.case_status == {"a": "same", "b": "regressed"}
+    assert cmp.regressions == (
+        "seek_time_ms [ms, lower is better] on case 'b': 0.9 on one side, undefined (None, "
+        "the worst) in the run",
+    )
+    back = compare(base, run)  # a case that settles now and did not in the baseline
+    assert not back.regressed and back.exit_code == 0
+    assert back.case_status["b"] == "improved"
