@@ -120,10 +120,12 @@ def per_sample_loop(steps: int, case_index: int = 1) -> tuple[float, float, np.n
 
 def hddbench_run() -> tuple[float, float, dict]:
     """Wall and CPU seconds of the full 9-case run (no analysis), and its metrics."""
+    from hddbench.cache import clear_caches
     from hddbench.config import load_experiment
     from hddbench.problems.ieej_ds.run import run_ieej
 
     cfg = load_experiment(EXPERIMENT)
+    clear_caches()  # every timed run discretises its plants and closes its loops afresh
     t0, c0 = time.perf_counter(), time.process_time()
     out = run_ieej(cfg, keep_control=False, analyse=False)
     return time.perf_counter() - t0, time.process_time() - c0, out.metrics
@@ -147,7 +149,7 @@ def main() -> None:
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} cores, shared; load average "
           f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    hddbench_run()  # warm-up: imports, the discretisation cache is not used across runs
+    hddbench_run()  # warm-up: imports (the run caches are cleared before each timed run)
     runs = [hddbench_run() for _ in range(args.repeats)]
     wall = min(r[0] for r in runs)
     cpu = min(r[1] for r in runs)

@@ -189,6 +189,7 @@ def simulate_loops(
     window: tuple[int, int] | None = None,
     keep_monitor: bool = False,
     simulate_unstable: bool = False,
+    super_step: int = 4,
 ) -> SimResult:
     """Simulate each closed loop under each seed's disturbance sequence.
 
@@ -221,6 +222,10 @@ def simulate_loops(
     simulate_unstable : bool
         Simulate every case, whatever its spectral radius (a finite-horizon task such as a seek
         on the marginally stable open loop); ``stable`` still reports Schur stability.
+    super_step : int
+        Blocks (at least 2) per step of the block-state recursion (:func:`_block_states`;
+        its Python loop runs ``blocks / super_step`` times).  Round-off only: a longer step
+        suits few seeds and many blocks (the IEEJ benchmark); the NSS runs keep 4.
     """
     if engine not in ENGINES:
         raise ValueError(f"unknown engine '{engine}' (allowed: {', '.join(ENGINES)})")
@@ -315,6 +320,7 @@ def simulate_loops(
                     moments_part,
                     prog,
                     i_mon,
+                    max(2, int(super_step)),
                 )
 
         # One BLAS thread per worker; workers take disjoint groups of cases, so each case's
@@ -414,16 +420,19 @@ class _Window:
     def peak_moments(self, mq: NDArray, t0: int) -> tuple[NDArray, NDArray]:
         """Peak |.| (cases, S, q) and moments (cases, S, q, 3) of (cases, S, n, q, g) values."""
         msk = self.mask(t0, mq.shape[2])
-        Cs, S, _, q, _ = mq.shape
+        Cs, S, _, q, g = mq.shape
         peak = np.zeros((Cs, S, q))
         mom = np.zeros((Cs, S, q, 3))
         if msk.any():
+            whole = bool(msk.all())  # a chunk inside the window: no gathered copy
             for j in range(q):
-                vals = mq[:, :, :, j, :][:, :, msk]  # (cases, S, points)
-                peak[:, :, j] = np.abs(vals).max(axis=2)
-                mom[:, :, j, 0] = vals.shape[2]
-                mom[:, :, j, 1] = vals.sum(axis=2)
-                mom[:, :, j, 2] = np.einsum("csp,csp->cs", vals, vals)
+                vals = mq[:, :, :, j, :] if whole else mq[:, :, :, j, :][:, :, msk][..., None]
+                # (cases, S, periods, g) or (cases, S, points, 1); max(max, -min) is max |.|
+                # exactly, without an array of absolute values
+                peak[:, :, j] = np.maximum(vals.max(axis=(2, 3)), -vals.min(axis=(2, 3)))
+                mom[:, :, j, 0] = vals.shape[2] * vals.shape[3]
+                mom[:, :, j, 1] = vals.sum(axis=(2, 3))
+                mom[:, :, j, 2] = np.einsum("cspk,cspk->cs", vals, vals)
         return peak, mom
 
 
@@ -484,9 +493,6 @@ def _run_periodic(
             progress(t1, N)
 
 
-#: Blocks per step of the block-state recursion (its Python loop runs nb / _SUPER times).
-_SUPER = 4
-
 
 def _block_states(X0: NDArray, drive: NDArray, FLp: list[NDArray]) -> tuple[NDArray, NDArray]:
     """Block-start states ``X_{b+1} = F^L X_b + d_b`` for b < nb, and ``X_nb``.
@@ -540,6 +546,7 @@ def _run_blocked(
     add_moments: Callable[[NDArray], None],
     progress: Progress,
     mon: slice | None = None,
+    super_step: int = 4,
 ) -> None:
     """The fast path (module docstring), per case one GEMM per chunk and operator.
 
@@ -574,8 +581,9 @@ def _run_blocked(
     if has_mon:
         assert mon is not None
         # monitored outputs see the merged inputs alike through J too (as the PES does): then
-        # their block operators act on the merged block input, a smaller product
-        J_mm = J[:, mon] @ P.T / P.sum(axis=1)
+        # their block operators act on the merged block input, a smaller product.  A group's
+        # J column is its first member's (an average of equal values can differ in the last bit)
+        J_mm = J[:, mon][:, :, np.argmax(P, axis=1)]
         mon_merged = bool(np.array_equal(J_mm @ P, J[:, mon]))
         if mon_merged:
             _, _, Om, Tm = _block_operators(F, Gm, H[:, mon], J_mm, L)
@@ -598,8 +606,8 @@ def _run_blocked(
     sW = per_case(lambda c: Tp[c].sum(axis=0))[:, None, :, None]  # 1' Tp
     Opt, Tpt = OpT[:, None], TpT[:, None]
     FLt = t(FL)
-    FLp = [np.broadcast_to(np.eye(n), FLt.shape).copy(), FLt]  # ((F^L)^i)' for i < _SUPER
-    for _ in range(2, _SUPER):
+    FLp = [np.broadcast_to(np.eye(n), FLt.shape).copy(), FLt]  # ((F^L)^i)' for i < super_step
+    for _ in range(2, super_step):
         prev = FLp[-1]
         FLp.append(np.stack([prev[c] @ FLt[c] for c in range(Cs)]))
     if has_mon:

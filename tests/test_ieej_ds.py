@@ -31,9 +31,11 @@ from hddbench.loop import close_loop
 from hddbench.plants import Plant, load_plant_set
 from hddbench.problems.ieej_ds.disturbances import (
     IeejDisturbanceConfig,
+    fan_filters,
     generate,
     random_inputs,
     rv_filter,
+    state_filter,
 )
 from hddbench.problems.ieej_ds.evaluation import evaluation_window
 from hddbench.problems.ieej_ds.run import ieej_loops, run_ieej
@@ -104,6 +106,25 @@ def test_rv_filter_and_open_loop_disturbances_match_the_spec():
     assert (win.start, win.samples, win.k_start, win.k_stop) == (100802, 1007999, 5041, 55441)
     exact = evaluation_window(132, "exact", 0.1)
     assert (exact.start, exact.samples) == (100800, 1008000)
+
+
+def test_disturbance_filters_equal_their_state_recursion():
+    """The real parallel sections reproduce x[n+1] = Phi x[n] + Gamma u[n], y = C x, step by step.
+
+    Lightly damped modes at Tsc sit close to z = 1; round-off of the section form stays far
+    inside the loop test's 1e-9.
+    """
+    u = np.random.RandomState(3).random_sample(30_000) - 0.5
+    Pf, Gf, Cf, _ = rv_filter()
+    for Phi, Gamma, C in [(Pf, Gf, Cf), *fan_filters()]:
+        x = np.zeros(Phi.shape[0])
+        ref = np.empty(u.size)
+        for n, un in enumerate(u):
+            ref[n] = C[0] @ x
+            x = Phi @ x + Gamma[:, 0] * un
+        y = state_filter(Phi, Gamma, C, u)
+        assert y[0] == 0.0
+        assert np.max(np.abs(y - ref)) <= 1e-10 * np.max(np.abs(ref))
 
 
 # ------------------------------------------------------------------------ per-sample loop

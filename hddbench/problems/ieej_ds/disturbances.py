@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import Field
 from scipy.signal import cont2discrete, lfilter, tf2ss
+from threadpoolctl import threadpool_limits
 
 from ...config import SourceConfig, StrictModel
 from ...errors import ConfigError
@@ -124,8 +125,11 @@ def fast_step() -> float:
 def _uniform(mode: str, k: int, n_fast: int, seed: int) -> NDArray[np.float64]:
     """Sequence ``u_k`` (section 5.1): ``port``: ``RandomState(k)``, else the project's stream."""
     if mode == "port":
-        return np.random.RandomState(k).random_sample(n_fast) - 0.5
-    return np.random.default_rng([_STREAM_BASE + k, int(seed)]).random(n_fast) - 0.5
+        u = np.random.RandomState(k).random_sample(n_fast)
+    else:
+        u = np.random.default_rng([_STREAM_BASE + k, int(seed)]).random(n_fast)
+    u -= 0.5  # in place: the same operation (and bits) as ``draw - 0.5``, one array fewer
+    return u
 
 
 def random_inputs(mode: str, n_fast: int, seed: int = 0) -> NDArray[np.float64]:
@@ -162,30 +166,55 @@ def fan_filters() -> list[tuple[NDArray, NDArray, NDArray]]:
     return out
 
 
-def state_filter(Phi: NDArray, Gamma: NDArray, C: NDArray, u: NDArray) -> NDArray[np.float64]:
-    """``y[n] = C x[n]``, ``x[n+1] = Phi x[n] + Gamma u[n]``, ``x[0] = 0``, over the last axis.
+def real_sections(
+    Phi: NDArray, Gamma: NDArray, C: NDArray
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """``C (zI - Phi)^-1 Gamma`` as a sum of real first- and second-order sections ``(b, a)``.
 
-    In the eigenbasis of Phi (distinct eigenvalues inside the unit circle): one first-order
-    complex recursion per mode (``lfilter``), exact up to round-off.
+    Partial fractions over the eigenvalues ``lam_i`` of Phi (distinct, inside the unit circle)
+    with residues ``r_i = (C V)_i (V^-1 Gamma)_i``: a real pole gives ``r z^-1 / (1 - lam z^-1)``;
+    a complex pair ``(lam, conj lam)`` gives ``(2 Re r z^-1 - 2 Re(r conj lam) z^-2) /
+    (1 - 2 Re lam z^-1 + |lam|^2 z^-2)``.  The numerators start with a zero: the state filter
+    has no feedthrough, ``y[n]`` depends on ``u[n - 1]`` and before.
     """
     lam, V = np.linalg.eig(Phi)
-    b = np.linalg.solve(V, Gamma[:, 0].astype(complex))
-    c = (C[0] @ V).astype(complex)
-    y = np.zeros(u.shape)
+    res = (C[0] @ V) * np.linalg.solve(V, Gamma[:, 0].astype(complex))
+    out = []
     done: set[int] = set()
     for i in range(lam.size):
         if i in done:
             continue
-        # z_i[n] = lam z_i[n-1] + b_i u[n-1]: the numerator [0, c_i b_i] delays by one step
-        if lam[i].imag != 0.0:  # a complex pair: its partner's output is the conjugate
+        if lam[i].imag != 0.0:  # a complex pair: fold in the partner nearest the conjugate
             partner = [j for j in range(lam.size) if j not in done and j != i]
             j = min(partner, key=lambda j: abs(lam[j] - np.conj(lam[i])))
             done.add(j)
-            y += 2.0 * lfilter([0.0, c[i] * b[i]], [1.0, -lam[i]], u, axis=-1).real
+            b = [0.0, 2.0 * res[i].real, -2.0 * (res[i] * np.conj(lam[i])).real]
+            a = [1.0, -2.0 * lam[i].real, abs(lam[i]) ** 2]
         else:
-            y += lfilter([0.0, (c[i] * b[i]).real], [1.0, -lam[i].real], u, axis=-1)
+            b, a = [0.0, res[i].real], [1.0, -lam[i].real]
+        out.append((np.array(b), np.array(a)))
         done.add(i)
-    return np.ascontiguousarray(y)
+    return out
+
+
+def state_filter(Phi: NDArray, Gamma: NDArray, C: NDArray, u: NDArray) -> NDArray[np.float64]:
+    """``y[n] = C x[n]``, ``x[n+1] = Phi x[n] + Gamma u[n]``, ``x[0] = 0``, over the last axis.
+
+    The sum of the real sections of :func:`real_sections`, each a real-coefficient ``lfilter``
+    (a C loop in float64); exact up to round-off (1e-11 relative against the state recursion
+    for the benchmark's lightly damped filters at Tsc: tests/test_ieej_ds.py).
+    """
+    return filter_sections(real_sections(Phi, Gamma, C), u)
+
+
+def filter_sections(
+    sections: Sequence[tuple[NDArray, NDArray]], u: NDArray
+) -> NDArray[np.float64]:
+    """The sum of the sections ``(b, a)`` applied to ``u`` over its last axis."""
+    y = lfilter(sections[0][0], sections[0][1], u, axis=-1)
+    for b, a in sections[1:]:
+        y += lfilter(b, a, u, axis=-1)
+    return np.ascontiguousarray(y, dtype=np.float64)
 
 
 @cache
@@ -306,8 +335,10 @@ def generate(
         )
     rro = rro_values(cfg.rro.file, IEEJ_TIMING.sectors, source)  # a bad file fails first
     rro = rro * (cfg.rro.scale if cfg.rro.enabled else 0.0)
-    Pf, Gf, Cf, Df = rv_filter()
-    fans = fan_filters()
+    with threadpool_limits(limits=1, user_api="blas"):  # tiny expm/eig: one BLAS thread is
+        Pf, Gf, Cf, Df = rv_filter()  # fastest (many threads cost 50x on these 3x3 matrices)
+        rv_sections = real_sections(Pf, Gf, Cf)
+        fan_sections = [real_sections(*f) for f in fan_filters()]
     df = np.zeros((len(seeds), n_fast))
     dp = np.zeros((len(seeds), n_fast))
     rv_on = cfg.rotational_vibration.enabled and cfg.rotational_vibration.scale != 0.0
@@ -318,10 +349,9 @@ def generate(
             """Sequence u_k drawn and filtered (k = 1: RV filter, k >= 2: fan filter k - 1)."""
             u = _uniform(cfg.mode, k, n_fast, seed)
             if k == 1:
-                d = state_filter(Pf, Gf, Cf, u)
+                d = filter_sections(rv_sections, u)
                 return d + Df * u if cfg.feedthrough else d
-            Pi, Gi, Ci = fans[k - 2]
-            return state_filter(Pi, Gi, Ci, u)
+            return filter_sections(fan_sections[k - 2], u)
 
         ks = ([1] if rv_on else []) + (list(range(2, 15)) if fan_on else [])
         # the 14 streams are independent: drawn and filtered in threads (numpy and scipy release

@@ -34,6 +34,10 @@ __all__ = ["ieej_loops", "ieej_inputs", "run_ieej", "run_problem", "IEEJ_BLOCK"]
 #: period the block-Toeplitz products grow with L, so a shorter block than the NSS default (24)
 #: is faster here (measured: L = 8 takes half the time of L = 24; the figures agree to 1e-15).
 IEEJ_BLOCK = 8
+#: Blocks per step of the engine's block-state recursion: one seed and 55,441 periods make many
+#: short steps, so a longer step than the NSS default (4) saves Python overhead (measured: 10 %
+#: of the simulation's CPU with one worker; round-off only).
+IEEJ_SUPER_STEP = 16
 
 
 def ieej_loops(plants: Any, controller: Controller) -> list[ClosedLoop]:
@@ -106,6 +110,7 @@ def run_ieej(
         keep_monitor=analyse,
         engine=cfg.simulation.engine,
         block=IEEJ_BLOCK,
+        super_step=IEEJ_SUPER_STEP,
         progress=progress,
     )
     assert res.monitor_peak is not None
