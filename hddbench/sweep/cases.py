@@ -42,10 +42,21 @@ class ModalBase:
     delay: float
     labels: dict[str, Any] = field(default_factory=dict)
 
+    def plant(self, case: SweepCase) -> Plant:
+        """The continuous plant of ``case`` (:func:`hddbench.plants.perturbed_modal_plant`)."""
+        return perturbed_modal_plant(
+            self.modes, self.kf, fn_factors=case.fn_factors, zeta_factors=case.zeta_factors,
+            gain_factors=case.gain_factors, loop_gain=case.loop_gain, delay=self.delay,
+            label=case.label, model=case.model, parameters=case.parameters,
+        )
+
 
 @dataclass(frozen=True)
 class SweepCase:
     """One case of a sweep: a base model, per-mode factors and a loop gain.
+
+    The base builds the plant (:meth:`ModalBase.plant` for NSS; another problem's base, e.g.
+    :class:`hddbench.problems.ieej_ds.sweep.IeejBase`, reads its factors from ``factors``).
 
     Attributes
     ----------
@@ -55,34 +66,33 @@ class SweepCase:
     model : int
         1-based index of the distinct modal parameter set (loop gain aside): the x axis of the
         per-model chart (the CRA paper's Figs. 16-17).
-    base : ModalBase
+    base : ModalBase or another problem's base (anything with ``plant(case)``)
     fn_factors, zeta_factors, gain_factors : tuple of float
-        Multipliers per mode.
+        Multipliers per mode (modal bases; empty otherwise).
     loop_gain : float
         1 + DeltaKp.
     parameters : dict
         The swept values that define the case (loop gain aside): set rows, grid factors,
         ``mc`` sample index and its drawn factors.
+    factors : tuple of (str, float)
+        A non-modal base's named factors (e.g. ``("pzt_gain", 1.05)``), in spec order.
     """
 
     index: int
     label: str
     model: int
-    base: ModalBase
+    base: Any
     fn_factors: tuple[float, ...]
     zeta_factors: tuple[float, ...]
     gain_factors: tuple[float, ...]
     loop_gain: float
     parameters: dict[str, Any] = field(default_factory=dict)
+    factors: tuple[tuple[str, float], ...] = ()
 
     def plant(self) -> Plant:
-        """The continuous plant (:func:`hddbench.plants.perturbed_modal_plant`)."""
-        b = self.base
-        return perturbed_modal_plant(
-            b.modes, b.kf, fn_factors=self.fn_factors, zeta_factors=self.zeta_factors,
-            gain_factors=self.gain_factors, loop_gain=self.loop_gain, delay=b.delay,
-            label=self.label, model=self.model, parameters=self.parameters,
-        )
+        """The continuous plant (built by the base)."""
+        plant: Plant = self.base.plant(self)
+        return plant
 
 
 def _bases(spec: PerturbationSpec, plants: PlantSet) -> tuple[list[ModalBase], tuple[float, ...]]:
@@ -111,6 +121,18 @@ def _bases(spec: PerturbationSpec, plants: PlantSet) -> tuple[list[ModalBase], t
         if p.model == chosen[0].model:
             gains.append(p.loop_gain)
     return list(bases.values()), tuple(gains)
+
+
+def _single_input(spec: PerturbationSpec) -> None:
+    """Reject a parameter naming an actuator: the NSS plant has one input."""
+    targets = [a.target for a in spec.axes]
+    targets += [s.target for s in spec.monte_carlo.spreads] if spec.monte_carlo else []
+    for t in targets:
+        if t.actuator is not None:
+            raise ConfigError(
+                f"'{t.name}' names the actuator '{t.actuator}', but the NSS benchmark's plant has "
+                "one input (allowed: loop_gain, fn, zeta, gain, or a mode such as fn3)", _SOURCE,
+            )
 
 
 def _modes_of(target: Target, n_modes: int) -> list[int]:
@@ -167,6 +189,7 @@ def expand_cases(spec: PerturbationSpec, plants: PlantSet) -> list[SweepCase]:
         A factor that makes a frequency <= 0 Hz, a damping ratio < 0 or a loop gain <= 0; a mode
         the base plant does not have; a base that is not a modal model; too many cases.
     """
+    _single_input(spec)
     bases, set_gains = _bases(spec, plants)
     n_modes = len(bases[0].modes.fn_hz)
     axes = list(spec.axes)

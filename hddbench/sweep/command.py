@@ -20,12 +20,21 @@ _LABELS = {"nrpe_3sigma": "NRPE 3σ", "rpe_pp": "RPEpp", "pes_3sigma": "PES 3σ"
            "tpe_pp": "TPEpp", "position_3sigma": "pos 3σ"}
 
 
+def _caption(metrics: dict[str, Any]) -> str:
+    units = sorted({m["unit"] for m in metrics.values()})
+    if len(units) == 1:
+        return f"all figures in {units[0]}"
+    from rich.markup import escape
+
+    return escape("units: " + ", ".join(f"{name} [{m['unit']}]" for name, m in metrics.items()))
+
+
 def print_summary(output: SweepOutput, console: Console, err_console: Console) -> None:
     """Mean and worst per figure, the worst case, and stability."""
     s = output.summary
     t = Table(title=f"sweep: {s['cases']} cases x {len(s['seeds'])} seed(s), "
                     f"{output.elapsed_s:.2f} s ({output.executor})",
-              caption="all figures in %TP")
+              caption=_caption(s["metrics"]))
     for head in ("figure", "mean", "worst", "worst case"):
         t.add_column(head, justify="left" if head in ("figure", "worst case") else "right")
     for name, entry in s["metrics"].items():

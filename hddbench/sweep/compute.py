@@ -3,7 +3,8 @@
 This is the function every executor runs.  It is pure: the same context and cases give the same
 figures on any machine, in any chunk, because the engine's arithmetic is per case (all cases of a
 sweep share the loop order, the time chunking and the block length, so no padding differs).
-The evaluation is :func:`hddbench.run.run_experiment`'s: :func:`hddbench.metrics.pes_metrics` on
+Each problem evaluates as its ``simulate`` does (:mod:`hddbench.sweep.problem`); NSS as
+:func:`hddbench.run.run_experiment`: :func:`hddbench.metrics.pes_metrics` on
 the PES from ``evaluation_start`` and :func:`hddbench.metrics.position_3sigma` of the intersample
 moments over the same window.
 
@@ -24,15 +25,17 @@ from numpy.typing import NDArray
 from ..controllers.base import Controller
 from ..loop import ClosedLoop, close_loop
 from ..metrics import pes_metrics, position_3sigma
+from ..plants import Plant
 from ..simulate import simulate_loops
 from ..timing import Timing
 from .cases import SweepCase
 
-__all__ = ["SweepContext", "ChunkResult", "compute_chunk", "STATUSES", "SWEEP_METRICS"]
+__all__ = ["SweepContext", "ChunkResult", "compute_chunk", "close_nss", "evaluate_nss", "STATUSES",
+           "SWEEP_METRICS"]
 
 #: Case outcomes.
 STATUSES = ("ok", "unstable", "failed")
-#: Figures of each (case, seed), all [%TP] (hddbench.metrics).
+#: Figures of each (case, seed) of an NSS sweep, all [%TP] (hddbench.metrics).
 SWEEP_METRICS = ("nrpe_3sigma", "rpe_pp", "pes_3sigma", "tpe_pp", "position_3sigma")
 
 
@@ -56,6 +59,11 @@ class SweepContext:
     engine_workers : int or None
         Threads of the engine within one chunk (None: every core; a worker process of a
         parallel executor uses 1, being one core itself).  The figures do not depend on it.
+    problem : str
+        The problem whose hooks build, simulate and evaluate a case
+        (:func:`hddbench.sweep.problem.sweep_problem`).
+    window : object, optional
+        The problem's evaluation window (the IEEJ problem's; None for NSS).
     """
 
     controller: Controller
@@ -65,6 +73,8 @@ class SweepContext:
     grid_points: int
     engine: str = "blocked"
     engine_workers: int | None = None
+    problem: str = "nss"
+    window: Any = None
 
 
 @dataclass
@@ -118,7 +128,12 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}".strip()
 
 
-def _evaluate(ctx: SweepContext, loops: Sequence[ClosedLoop]) -> tuple[Any, dict[str, NDArray]]:
+def close_nss(ctx: SweepContext, plant: Plant) -> ClosedLoop:
+    """One NSS case's lifted loop, as :func:`hddbench.run.run_experiment` closes it."""
+    return close_loop(plant, ctx.controller, ctx.timing, ctx.grid_points)
+
+
+def evaluate_nss(ctx: SweepContext, loops: Sequence[ClosedLoop]) -> tuple[Any, dict[str, NDArray]]:
     """Simulate a batch and return (SimResult, per-seed figures) exactly as run_experiment."""
     Ts = ctx.timing.sample_time
     # The engine forms every output row whatever is kept, so dropping the control input (memory)
@@ -135,8 +150,14 @@ def _evaluate(ctx: SweepContext, loops: Sequence[ClosedLoop]) -> tuple[Any, dict
 def compute_chunk(ctx: SweepContext, chunk: int, cases: Sequence[SweepCase]) -> ChunkResult:
     """Figures of ``cases`` (one batch through :func:`hddbench.simulate.simulate_loops`).
 
-    Never raises for a bad case: it is recorded as ``failed`` with the reason.
+    The loop, the batch's evaluation and the figure names are the hooks of ``ctx.problem``
+    (:mod:`hddbench.sweep.problem`).  Never raises for a bad case: it is recorded as ``failed``
+    with the reason.
     """
+    from .problem import sweep_problem
+
+    problem = sweep_problem(ctx.problem)
+    names = problem.metrics
     t0 = time.perf_counter()
     n = len(cases)
     S = ctx.w.shape[0]
@@ -144,12 +165,12 @@ def compute_chunk(ctx: SweepContext, chunk: int, cases: Sequence[SweepCase]) -> 
     radius: list[float | None] = [None] * n
     errors: list[str | None] = [None] * n
     metrics: dict[str, list[list[float | None]]] = {m: [[None] * S for _ in range(n)]
-                                                     for m in SWEEP_METRICS}
+                                                     for m in names}
     built: list[int] = []
     loops: list[ClosedLoop] = []
     for i, case in enumerate(cases):
         try:
-            loops.append(close_loop(case.plant(), ctx.controller, ctx.timing, ctx.grid_points))
+            loops.append(problem.close(ctx, case.plant()))
             built.append(i)
         except Exception as exc:  # noqa: BLE001 - a bad case is recorded, the sweep goes on
             errors[i] = f"loop not built: {_reason(exc)}"
@@ -157,7 +178,7 @@ def compute_chunk(ctx: SweepContext, chunk: int, cases: Sequence[SweepCase]) -> 
     while groups:
         group = groups.pop(0)
         try:
-            res, per_seed = _evaluate(ctx, [loops[j] for j in group])
+            res, per_seed = problem.evaluate(ctx, [loops[j] for j in group])
         except Exception as exc:  # noqa: BLE001
             if len(group) > 1:  # isolate the culprit: simulate one case at a time
                 groups = [[j] for j in group] + groups
@@ -170,7 +191,7 @@ def compute_chunk(ctx: SweepContext, chunk: int, cases: Sequence[SweepCase]) -> 
             if not res.stable[k]:
                 status[i] = "unstable"
                 continue
-            vals = {m: per_seed[m][k] for m in SWEEP_METRICS}
+            vals = {m: per_seed[m][k] for m in names}
             if not all(np.all(np.isfinite(v)) for v in vals.values()):
                 errors[i] = "non-finite figures (numerical overflow in the simulation)"
                 continue

@@ -26,6 +26,15 @@ __all__ = ["swept_parameters", "plot_models", "plot_vs_parameter", "plot_heatmap
 PANELS = (("nrpe_3sigma", "NRPE 3σ [%TP]", (7.0, 10.0)), ("rpe_pp", "RPEpp [%TP]", (10.0, 14.0)))
 
 
+def _panels(table: SweepTable) -> tuple[tuple[str, str, tuple[float, float] | None], ...]:
+    """The NSS panels, or another problem's first two figures with their units."""
+    if "nrpe_3sigma" in table.per_seed:
+        return PANELS
+    from ..metrics import METRICS
+
+    return tuple((m, f"{m} [{METRICS[m].unit}]", None) for m in table.metrics[:2])
+
+
 def _pyplot():  # noqa: ANN202 - matplotlib module
     import matplotlib
 
@@ -43,10 +52,11 @@ def _values(table: SweepTable, name: str) -> NDArray[np.float64]:
 
 
 def swept_parameters(table: SweepTable) -> list[str]:
-    """Parameters that take more than one value (loop gain first), excluding the sample index."""
+    """Parameters that take more than one value (loop gain first), excluding the sample index and
+    a benchmark case number (``models.png`` shows those)."""
     out = []
     for name in ["loop_gain", *parameter_names(table.cases)]:
-        if name == "mc":
+        if name in ("mc", "case"):
             continue
         v = _values(table, name)
         if np.unique(v[~np.isnan(v)]).size > 1:
@@ -54,7 +64,9 @@ def swept_parameters(table: SweepTable) -> list[str]:
     return out
 
 
-def _limits(ax, data: NDArray, paper: tuple[float, float]) -> None:  # noqa: ANN001
+def _limits(ax, data: NDArray, paper: tuple[float, float] | None) -> None:  # noqa: ANN001
+    if paper is None:
+        return
     d = data[np.isfinite(data)]
     if d.size and paper[0] <= d.min() and d.max() <= paper[1]:
         ax.set_ylim(*paper)
@@ -68,7 +80,7 @@ def plot_models(table: SweepTable, path: Path) -> None:
     fig, axes = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True)
     distinct = list(dict.fromkeys(gains.tolist()))
     markers = "os^vD<>px*h"
-    for ax, (name, label, paper) in zip(axes, PANELS, strict=True):
+    for ax, (name, label, paper) in zip(axes, _panels(table), strict=True):
         y = table.case_mean(name)
         if len(distinct) <= len(markers):
             for g, mk in zip(distinct, markers, strict=False):
@@ -103,7 +115,7 @@ def plot_vs_parameter(table: SweepTable, name: str, path: Path) -> None:
     plt = _pyplot()
     x = _values(table, name)
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0))
-    for ax, (metric, label, _) in zip(axes, PANELS, strict=True):
+    for ax, (metric, label, _) in zip(axes, _panels(table), strict=True):
         y = table.case_mean(metric)
         ax.plot(x, y, ".", ms=3, alpha=0.4, color="0.4", label="case")
         ux = np.unique(x[np.isfinite(x)])
@@ -125,9 +137,13 @@ def plot_vs_parameter(table: SweepTable, name: str, path: Path) -> None:
 
 
 def plot_heatmap(table: SweepTable, p1: str, p2: str, path: Path,
-                 metric: str = "nrpe_3sigma") -> None:
-    """Worst ``metric`` over the other parameters on the (p1, p2) grid; stability boundary."""
+                 metric: str | None = None) -> None:
+    """Worst ``metric`` (default: the first figure) over the other parameters on the (p1, p2)
+    grid; stability boundary."""
+    from ..metrics import METRICS
+
     plt = _pyplot()
+    metric = metric or table.metrics[0]
     x, y = _values(table, p1), _values(table, p2)
     ux, uy = np.unique(x), np.unique(y)
     z = np.full((uy.size, ux.size), np.nan)
@@ -145,7 +161,7 @@ def plot_heatmap(table: SweepTable, p1: str, p2: str, path: Path,
                 z[b, a] = np.max(vals[sel])
     fig, ax = plt.subplots(figsize=(6.5, 5.0))
     mesh = ax.pcolormesh(ux, uy, np.ma.masked_invalid(z), shading="nearest", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label=f"worst {metric} [%TP]")
+    fig.colorbar(mesh, ax=ax, label=f"worst {metric} [{METRICS[metric].unit}]")
     miss = ~np.isfinite(z)
     if miss.any():
         ax.pcolormesh(ux, uy, np.ma.masked_where(~miss, np.ones_like(z)), shading="nearest",

@@ -1,10 +1,9 @@
 """The sweep pipeline: plan (cases, chunks, key) -> run missing chunks -> assemble the folder.
 
 A sweep uses the experiment's controller (designed once by :func:`hddbench.run.design_controller`
-on the experiment's plant set), its disturbances (:func:`hddbench.run.disturbance_sequences`, one
-realisation per seed shared by every case) and :func:`hddbench.run.run_experiment`'s evaluation,
-so a case of the sweep and the same case of ``hddbench simulate`` give the same figures, bit for
-bit.
+on the experiment's plant set), its disturbances (one realisation per seed shared by every case)
+and its problem's evaluation (:mod:`hddbench.sweep.problem`: NSS or IEEJ dual-stage), so a case of
+the sweep and the same case of ``hddbench simulate`` give the same figures, bit for bit.
 
 Finished chunks go to the chunk store (:mod:`hddbench.sweep.store`) as they arrive; ``resume``
 computes only the chunks not stored; the run folder is written at the end, atomically, and the
@@ -24,12 +23,13 @@ import yaml
 
 from ..config import RunConfig, config_hash
 from ..errors import ResultsError, SimulationError
-from ..metrics import evaluation_start
+from ..metrics import METRICS
 from ..output_folders import reserve
 from ..results import atomic_directory, now_iso, provenance, write_json
-from .cases import SweepCase, expand_cases
+from .cases import SweepCase
 from .compute import ChunkResult, SweepContext
 from .executors import Executor, make_executor
+from .problem import sweep_problem
 from .spec import PerturbationSpec
 from .store import ChunkStore, partial_root
 from .tables import SweepTable, collect, rows, summary, write_csv
@@ -119,26 +119,21 @@ def plan_sweep(cfg: RunConfig, spec: PerturbationSpec,
 
     if chunk_size < 1:
         raise ConfigError(f"--chunk-size {chunk_size}: must be >= 1", "--chunk-size")
-    if cfg.plants.problem != "nss" or getattr(cfg.disturbances, "name", "nss") == "ieej-ds":
+    if cfg.plants.problem == "nss" and getattr(cfg.disturbances, "name", "nss") == "ieej-ds":
         raise ConfigError(
-            f"sweeps perturb the NSS benchmark's modal plants with its disturbances; experiment "
-            f"'{cfg.name}' is of the '{cfg.plants.problem}' problem, which sweep does not run",
-            cfg.source, "plant",
+            f"sweeps of the NSS benchmark's modal plants use its disturbances; experiment "
+            f"'{cfg.name}' combines them with the ieej-ds disturbance set", cfg.source,
+            "disturbances",
         )
-    cases = tuple(expand_cases(spec, cfg.plants))
+    problem = sweep_problem(cfg.plants.problem, cfg.source)
+    cases = tuple(problem.expand(spec, cfg.plants))
     plan = SweepPlan(cfg, spec, cases, int(chunk_size), "")
     return SweepPlan(cfg, spec, cases, int(chunk_size), config_hash(plan.resolved()))
 
 
 def _context(cfg: RunConfig) -> tuple[SweepContext, list[int]]:
-    from ..run import design_controller, disturbance_sequences
-
-    ctrl = design_controller(cfg.controller, cfg.plants)
-    sim = cfg.simulation
-    timing = cfg.plants.timing
-    dist = disturbance_sequences(cfg, sim.revolutions * timing.sectors)
-    return SweepContext(ctrl, timing, dist.loop_inputs(), evaluation_start(timing.sample_time),
-                        sim.intersample_points, sim.engine), list(dist.seeds)
+    """The problem's shared context (controller, disturbances, window) and the seeds."""
+    return sweep_problem(cfg.plants.problem, cfg.source).context(cfg)
 
 
 def _write_folder(plan: SweepPlan, out_dir: Path, force: bool, ctx: SweepContext,
@@ -153,7 +148,7 @@ def _write_folder(plan: SweepPlan, out_dir: Path, force: bool, ctx: SweepContext
             yaml.safe_dump(plan.spec.canonical(), sort_keys=False))
         table_rows = rows(table, modal_tables=True)
         write_json(tmp / "sweep.json", {
-            "units": {m: "%TP" for m in summ["metrics"]}, "config_hash": plan.key,
+            "units": {m: METRICS[m].unit for m in summ["metrics"]}, "config_hash": plan.key,
             "rows": table_rows,
         })
         write_csv(tmp / "sweep.csv", table_rows)

@@ -5,6 +5,9 @@ convention): ``loop_gain`` multiplies the plant input (1 + DeltaKp); ``fn``, ``z
 multiply the natural frequency [Hz], damping ratio and modal gain of every *resonance* mode
 (modes 2..n; mode 1, the rigid-body mode of the design model, stays nominal as in the benchmark's
 perturbation rows); ``fn3``, ``zeta5`` ... multiply one mode (1-based, mode 1 allowed).
+A multi-actuator problem's parameters name the actuator: ``pzt_gain``, ``vcm_fn``, ``pzt_zeta``
+(the IEEJ dual-stage benchmark, :mod:`hddbench.problems.ieej_ds.sweep`; ``ieej-ds`` is its set
+of 9 cases).  Which parameters a problem has is checked when the cases are expanded.
 
 Command-line form (comma-separated tokens, quote it in a shell)::
 
@@ -50,25 +53,29 @@ __all__ = [
 ]
 
 #: The benchmark's own perturbation sets (names of :func:`hddbench.plants.load_plant_set`).
-NAMED_SETS = ("nss-v1", "nss-v2", "nss-v2-seek")
+NAMED_SETS = ("nss-v1", "nss-v2", "nss-v2-seek", "ieej-ds", "ieej-ds-exact-dc")
 #: Monte Carlo spread laws: delta [%] ~ U(-w, w) or N(0, w^2).
 DISTRIBUTIONS = ("uniform", "normal")
 QUANTITIES = ("loop_gain", "fn", "zeta", "gain")
 _NAME = re.compile(r"^(loop_gain|fn|zeta|gain)([1-9][0-9]*)?$")
+_ACTUATOR_NAME = re.compile(r"^([a-z][a-z0-9]*)_(fn|zeta|gain)([1-9][0-9]*)?$")
 _SOURCE = "--perturb"
 
 
 @dataclass(frozen=True)
 class Target:
-    """What a factor multiplies: ``quantity`` of ``mode`` (1-based; None = every resonance mode)."""
+    """What a factor multiplies: ``quantity`` of ``mode`` (1-based; None = every resonance mode),
+    of one ``actuator`` of a multi-actuator plant (None: the plant's only input)."""
 
     quantity: str
     mode: int | None = None
+    actuator: str | None = None
 
     @property
     def name(self) -> str:
-        """``loop_gain``, ``fn``, ``zeta3`` ..."""
-        return self.quantity + ("" if self.mode is None else str(self.mode))
+        """``loop_gain``, ``fn``, ``zeta3``, ``pzt_gain`` ..."""
+        prefix = "" if self.actuator is None else self.actuator + "_"
+        return prefix + self.quantity + ("" if self.mode is None else str(self.mode))
 
 
 @dataclass(frozen=True)
@@ -142,6 +149,10 @@ def _error(message: str, source: str = _SOURCE, key: str | None = None) -> Confi
 
 def _target(name: str, source: str) -> Target:
     m = _NAME.match(name.strip())
+    a = _ACTUATOR_NAME.match(name.strip()) if not m else None
+    if a and a.group(1) != "loop":
+        mode = a.group(3)
+        return Target(a.group(2), None if mode is None else int(mode), a.group(1))
     if not m:
         raise _error(
             f"unknown parameter '{name}' (allowed: loop_gain, fn, zeta, gain, or a 1-based mode "

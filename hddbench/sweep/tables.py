@@ -35,7 +35,7 @@ class SweepTable:
     spectral_radius : ndarray (C,)
         NaN where the loop was not built.
     per_seed : dict of name -> ndarray (C, S)
-        [%TP], NaN unless ``ok``.
+        The problem's figures (units: :data:`hddbench.metrics.METRICS`), NaN unless ``ok``.
     errors : list of str or None
     seeds : list of int
     """
@@ -46,6 +46,11 @@ class SweepTable:
     per_seed: dict[str, NDArray[np.float64]]
     errors: list[str | None]
     seeds: list[int]
+
+    @property
+    def metrics(self) -> list[str]:
+        """Figure names, in the problem's order."""
+        return list(self.per_seed)
 
     @property
     def ok(self) -> NDArray[np.bool_]:
@@ -66,7 +71,8 @@ def collect(cases: Sequence[SweepCase], results: Sequence[ChunkResult],
     C, S = len(cases), len(seeds)
     status = np.full(C, "missing", dtype=object)
     radius = np.full(C, np.nan)
-    per_seed = {m: np.full((C, S), np.nan) for m in SWEEP_METRICS}
+    names = list(results[0].metrics) if results else list(SWEEP_METRICS)
+    per_seed = {m: np.full((C, S), np.nan) for m in names}
     errors: list[str | None] = [None] * C
     for res in results:
         for k, i in enumerate(res.indices):
@@ -74,7 +80,7 @@ def collect(cases: Sequence[SweepCase], results: Sequence[ChunkResult],
             r = res.spectral_radius[k]
             radius[i] = np.nan if r is None else r
             errors[i] = res.errors[k]
-            for m in SWEEP_METRICS:
+            for m in names:
                 vals = res.metrics[m][k]
                 per_seed[m][i] = [np.nan if v is None else v for v in vals]
     missing = [i for i in range(C) if status[i] == "missing"]
@@ -98,7 +104,7 @@ def _stable(table: SweepTable, i: int) -> bool | None:
 
 
 def rows(table: SweepTable, *, modal_tables: bool = False) -> list[dict[str, Any]]:
-    """One row per (case, seed): labels, parameters, stability and every figure [%TP]."""
+    """One row per (case, seed): labels, parameters, stability and every figure."""
     names = parameter_names(table.cases)
     out = []
     for i, case in enumerate(table.cases):
@@ -112,10 +118,11 @@ def rows(table: SweepTable, *, modal_tables: bool = False) -> list[dict[str, Any
         }
         if modal_tables:
             p = case.plant().parameters
-            base["modes"] = {"fn_hz": p["fn_hz"], "zeta": p["zeta"], "gain": p["gain"]}
+            if "fn_hz" in p:  # a modal model's table (the IEEJ cases' factors are parameters)
+                base["modes"] = {"fn_hz": p["fn_hz"], "zeta": p["zeta"], "gain": p["gain"]}
         for s, seed in enumerate(table.seeds):
             row = {**base, "seed": seed}
-            for m in SWEEP_METRICS:
+            for m in table.metrics:
                 v = table.per_seed[m][i, s]
                 row[m] = None if np.isnan(v) else float(v)
             row["error"] = table.errors[i]
@@ -150,7 +157,7 @@ def summary(table: SweepTable) -> dict[str, Any]:
     C = len(table.cases)
     ok = np.flatnonzero(table.ok)
     figures: dict[str, Any] = {}
-    for m in SWEEP_METRICS:
+    for m in table.metrics:
         entry: dict[str, Any] = {"unit": METRICS[m].unit, "mean": None, "worst": None,
                                  "worst_case": None}
         if ok.size:

@@ -1,0 +1,31 @@
+"""The NSS benchmark's sweep hooks (:class:`~hddbench.sweep.problem.SweepProblem`).
+
+Cases: :func:`hddbench.sweep.cases.expand_cases` (modal factors, loop gain); loop and evaluation
+exactly as :func:`hddbench.run.run_experiment` (see :mod:`hddbench.sweep.compute`); figures
+:data:`~hddbench.sweep.compute.SWEEP_METRICS` [%TP].
+"""
+
+from __future__ import annotations
+
+from ..config import RunConfig
+from ..metrics import evaluation_start
+from .cases import expand_cases
+from .compute import SWEEP_METRICS, SweepContext, close_nss, evaluate_nss
+from .problem import SweepProblem
+
+__all__ = ["SWEEP_PROBLEM"]
+
+
+def _context(cfg: RunConfig) -> tuple[SweepContext, list[int]]:
+    from ..run import design_controller, disturbance_sequences
+
+    ctrl = design_controller(cfg.controller, cfg.plants)
+    sim = cfg.simulation
+    timing = cfg.plants.timing
+    dist = disturbance_sequences(cfg, sim.revolutions * timing.sectors)
+    return SweepContext(ctrl, timing, dist.loop_inputs(), evaluation_start(timing.sample_time),
+                        sim.intersample_points, sim.engine), list(dist.seeds)
+
+
+#: The NSS benchmark's hooks.
+SWEEP_PROBLEM = SweepProblem("nss", SWEEP_METRICS, expand_cases, _context, close_nss, evaluate_nss)
