@@ -15,6 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .cells import cell
 from .errors import ConfigError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -377,13 +378,7 @@ def metrics_table(
 
 
 def _fmt(v: Any, digits: int = 3) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "NO"
-    if isinstance(v, float):
-        return f"{v:.{digits}f}"
-    return str(v)
+    return cell(v, digits)
 
 
 # ---------------------------------------------------------------------------------- running

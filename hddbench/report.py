@@ -26,6 +26,7 @@ import numpy as np
 import yaml
 
 from .analysis import RunAnalysis
+from .cells import cell
 from .errors import ResultsError
 from .metrics import METRICS, PERCENT_PER_TRACK
 from .results import REQUIRED_RUN_FILES, atomic_directory, read_json, read_run
@@ -213,13 +214,7 @@ def figures(data: RunData, out: Path | None = None,
 # Markdown
 # =============================================================================================
 def _num(v: Any, digits: int = 3) -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, bool):
-        return "yes" if v else "**NO**"
-    if isinstance(v, float):
-        return f"{v:.{digits}f}"
-    return str(v)
+    return cell(v, digits, dash="–", false="**NO**")
 
 
 def _loop_num(name: str, v: Any) -> str:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ..cells import cell
 from ..errors import ResultsError
 from ..results import atomic_directory, read_json, read_run
 from .evaluate import SEEK_METRICS
@@ -42,13 +43,7 @@ def is_seek_run(run_dir: Path) -> bool:
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, bool):
-        return "yes" if v else "**no**"
-    if isinstance(v, float):
-        return f"{v:.{digits}g}"
-    return str(v)
+    return cell(v, digits, dash="–", false="**no**", style="g")
 
 
 def _table(head: list[str], rows: list[list[str]]) -> str:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ...cells import cell
 from .analysis import IeejAnalysis
 
 __all__ = ["IEEJ_REPORT_FILES", "write_ieej_report", "compare_ieej_runs"]
@@ -137,15 +138,7 @@ def _bode_paths(path: Path, an: IeejAnalysis) -> None:
 
 
 def _fmt(v: Any, digits: int = 3) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return "yes" if v else "NO"
-    if isinstance(v, float):
-        if v != 0 and (abs(v) < 1e-2 or abs(v) >= 1e5):
-            return f"{v:.3e}"
-        return f"{v:.{digits}f}"
-    return str(v)
+    return cell(v, digits, sci=(1e-2, 1e5))
 
 
 def _table(head: list[str], rows: list[list[str]]) -> str:
