@@ -20,7 +20,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Self
 
 import yaml
 from pydantic import (
@@ -377,8 +377,46 @@ class ControllerSpec:
     key: str = ""  # where the controller sits in ``source`` ("controller" inline, "" a file)
 
 
+class OnPlantSet:
+    """What every resolved experiment on a plant set shares (:class:`RunConfig`, the seek
+    task's config): its hash and its copies on another plant set or a subset of the cases.
+
+    A frozen dataclass with ``plants``, ``plant_selection`` and ``resolved()``.
+    """
+
+    plants: PlantSet
+    plant_selection: Any
+
+    def resolved(self) -> dict[str, Any]:
+        """The resolved config as plain data (what ``config.yaml`` of a run holds)."""
+        raise NotImplementedError
+
+    @property
+    def hash(self) -> str:
+        """sha256 (first 16 hex digits) of the resolved config."""
+        return config_hash(self.resolved())
+
+    def with_plants(self, plants: PlantSet, selection: Any) -> Self:
+        """A copy on another plant set."""
+        from dataclasses import replace
+
+        return replace(self, plants=plants, plant_selection=selection)  # type: ignore[type-var]
+
+    def with_cases(self, spec: str) -> Self:
+        """A copy on a subset of the cases (``--cases``; see :func:`select_cases`)."""
+        sub, idx = select_cases(self.plants, spec)
+        sel = self.plant_selection
+        if isinstance(sel, str):
+            sel = PlantSelection(set=sel)
+        if sel.cases is not None:
+            idx = [sel.cases[i] for i in idx]
+        return self.with_plants(
+            sub, PlantSelection(set=sel.set, cases=idx, loop_gains=sel.loop_gains)
+        )
+
+
 @dataclass(frozen=True)
-class RunConfig:
+class RunConfig(OnPlantSet):
     """A fully resolved experiment: what :func:`hddbench.run.run_experiment` needs."""
 
     name: str
@@ -415,11 +453,6 @@ class RunConfig:
             "simulation": self.simulation.model_dump(),
         }
 
-    @property
-    def hash(self) -> str:
-        """sha256 (first 16 hex digits) of the resolved config."""
-        return config_hash(self.resolved())
-
     def with_simulation(self, **changes: Any) -> RunConfig:
         """A copy with simulation settings changed (CLI overrides)."""
         from dataclasses import replace
@@ -429,24 +462,6 @@ class RunConfig:
             **{k: v for k, v in changes.items() if v is not None},
         }
         return replace(self, simulation=validate(SimulationSettings, data, "command line"))
-
-    def with_plants(self, plants: PlantSet, selection: Any) -> RunConfig:
-        """A copy on another plant set."""
-        from dataclasses import replace
-
-        return replace(self, plants=plants, plant_selection=selection)
-
-    def with_cases(self, spec: str) -> RunConfig:
-        """A copy on a subset of the cases (``--cases``; see :func:`select_cases`)."""
-        sub, idx = select_cases(self.plants, spec)
-        sel = self.plant_selection
-        if isinstance(sel, str):
-            sel = PlantSelection(set=sel)
-        if sel.cases is not None:
-            idx = [sel.cases[i] for i in idx]
-        return self.with_plants(
-            sub, PlantSelection(set=sel.set, cases=idx, loop_gains=sel.loop_gains)
-        )
 
 
 def config_hash(data: Any) -> str:

@@ -30,17 +30,16 @@ from pydantic import Field, field_validator, model_validator
 from ..config import (
     ControllerSpec,
     DisturbanceConfig,
+    OnPlantSet,
     PlainName,
     PlantSelection,
     ReplayConfig,
     StrictModel,
     _controller_spec,
-    config_hash,
     load_controller_file,
     load_yaml,
     resolve_disturbances,
     resolve_plant,
-    select_cases,
     validate,
 )
 from ..errors import ConfigError
@@ -204,7 +203,7 @@ class FeedforwardSpec:
 
 
 @dataclass(frozen=True)
-class SeekConfig:
+class SeekConfig(OnPlantSet):
     """A fully resolved seek experiment (what :func:`hddbench.seek.run.run_seek` needs)."""
 
     name: str
@@ -255,27 +254,6 @@ class SeekConfig:
             "feedback": fb,
             "simulation": self.simulation.model_dump(),
         }
-
-    @property
-    def hash(self) -> str:
-        """sha256 (first 16 hex digits) of the resolved config."""
-        return config_hash(self.resolved())
-
-    def with_plants(self, plants: PlantSet, selection: Any) -> SeekConfig:
-        """A copy on another plant set."""
-        return replace(self, plants=plants, plant_selection=selection)
-
-    def with_cases(self, spec: str) -> SeekConfig:
-        """A copy on a subset of the cases (``--cases``)."""
-        sub, idx = select_cases(self.plants, spec)
-        sel = self.plant_selection
-        if isinstance(sel, str):
-            sel = PlantSelection(set=sel)
-        if sel.cases is not None:
-            idx = [sel.cases[i] for i in idx]
-        return self.with_plants(
-            sub, PlantSelection(set=sel.set, cases=idx, loop_gains=sel.loop_gains)
-        )
 
     def with_seeds(self, seeds: int | None) -> SeekConfig:
         """A copy with another number of seeds (``--seeds``)."""
