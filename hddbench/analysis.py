@@ -83,6 +83,10 @@ __all__ = [
     "nominal_index",
     "ANALYSIS_FILES",
     "WELCH_NFFT",
+    "case_records",
+    "write_analysis_json",
+    "require_analysis_files",
+    "load_analysis_files",
 ]
 
 #: Welch segment length of the toolbox's PSDs (Hann window, 50 % overlap).
@@ -780,17 +784,11 @@ class RunAnalysis:
             sectors=self.sectors,
             start=self.start,
         )
-        rec = {
-            "definitions": __doc__,
-            "nominal_case": self.nominal,
-            "cases": [
-                {"label": c.label, "stable": c.stable, "spectral_radius": c.spectral_radius,
-                 **c.margins.as_dict(),
-                 "max_intersample_sensitivity_db": _finite(c.max_intersample_sensitivity_db)}
-                for c in self.cases
-            ],
-        }
-        (folder / "analysis.json").write_text(json.dumps(rec, indent=2, allow_nan=False) + "\n")
+        write_analysis_json(
+            folder,
+            {"definitions": __doc__, "nominal_case": self.nominal,
+             "cases": case_records(self.cases)},
+        )
 
     @classmethod
     def read(cls, folder: Path) -> RunAnalysis:
@@ -802,14 +800,9 @@ class RunAnalysis:
             Files missing or not readable.
         """
         folder = Path(folder)
-        for name in ANALYSIS_FILES:
-            if not (folder / name).exists():
-                raise ResultsError(f"{folder}: {name} is missing (re-run `hddbench simulate`)")
+        require_analysis_files(folder, ANALYSIS_FILES)
         try:
-            rec = json.loads((folder / "analysis.json").read_text())
-            with np.load(folder / "analysis.npz") as z:
-                d = {k: z[k] for k in z.files}
-            cases = [_case_from_record(c, d, i) for i, c in enumerate(rec["cases"])]
+            rec, d, cases = load_analysis_files(folder)
             return cls(
                 cases, float(d["sample_time"]), int(d["nominal"]), d["psd_frequency_hz"],
                 _case_rows(d, "psd_pes", len(cases)), _case_rows(d, "psd_nrpe", len(cases)),
@@ -819,6 +812,44 @@ class RunAnalysis:
             )
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise ResultsError(f"{folder}: cannot read the stored analysis ({exc!r})") from None
+
+
+def case_records(cases: list[CaseAnalysis]) -> list[dict[str, Any]]:
+    """``analysis.json``'s per-case records: label, stability, spectral radius, the margins
+    (infinite as None) and the peak intersample sensitivity [dB]."""
+    return [
+        {"label": c.label, "stable": c.stable, "spectral_radius": c.spectral_radius,
+         **c.margins.as_dict(),
+         "max_intersample_sensitivity_db": _finite(c.max_intersample_sensitivity_db)}
+        for c in cases
+    ]
+
+
+def write_analysis_json(folder: Path, rec: dict[str, Any]) -> None:
+    """``analysis.json`` in ``folder`` (indented, no NaN/inf allowed)."""
+    (Path(folder) / "analysis.json").write_text(json.dumps(rec, indent=2, allow_nan=False) + "\n")
+
+
+def require_analysis_files(folder: Path, names: tuple[str, ...]) -> None:
+    """Raise :class:`ResultsError` naming the first of ``names`` missing from ``folder``."""
+    for name in names:
+        if not (folder / name).exists():
+            raise ResultsError(f"{folder}: {name} is missing (re-run `hddbench simulate`)")
+
+
+def load_analysis_files(
+    folder: Path,
+) -> tuple[dict[str, Any], dict[str, NDArray], list[CaseAnalysis]]:
+    """``analysis.json`` (parsed), the arrays of ``analysis.npz`` and the cases of both.
+
+    Raises whatever reading raises (OSError, ValueError, KeyError, TypeError); the caller
+    turns it into a :class:`ResultsError` naming the folder.
+    """
+    rec = json.loads((folder / "analysis.json").read_text())
+    with np.load(folder / "analysis.npz") as z:
+        d = {k: z[k] for k in z.files}
+    cases = [_case_from_record(c, d, i) for i, c in enumerate(rec["cases"])]
+    return rec, d, cases
 
 
 def _case_rows(d: dict[str, NDArray], key: str, n_cases: int) -> NDArray[np.float64]:

@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, cast
@@ -20,7 +19,17 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from ...analysis import CaseAnalysis, RunAnalysis, _finite, analyse_case, loop_transfer, plot_grid
+from ...analysis import (
+    CaseAnalysis,
+    RunAnalysis,
+    analyse_case,
+    case_records,
+    load_analysis_files,
+    loop_transfer,
+    plot_grid,
+    require_analysis_files,
+    write_analysis_json,
+)
 from ...errors import ResultsError
 from .evaluation import Window
 from .plants import FAST_STEPS, IEEJ_TIMING, cases_data
@@ -108,19 +117,13 @@ class IeejAnalysis:
             trace_yc=self.trace_yc,
             trace_ycp=self.trace_ycp,
         )
-        rec = {
+        write_analysis_json(folder, {
             "problem": "ieej-ds",
             "definitions": __doc__,
             "nominal_case": self.nominal,
             "window": self.window,
-            "cases": [
-                {"label": c.label, "stable": c.stable, "spectral_radius": c.spectral_radius,
-                 **c.margins.as_dict(),
-                 "max_intersample_sensitivity_db": _finite(c.max_intersample_sensitivity_db)}
-                for c in self.cases
-            ],
-        }
-        (folder / "analysis.json").write_text(json.dumps(rec, indent=2, allow_nan=False) + "\n")
+            "cases": case_records(self.cases),
+        })
 
     @classmethod
     def read(cls, folder: Path) -> IeejAnalysis:
@@ -131,17 +134,10 @@ class IeejAnalysis:
         ResultsError
             Files missing or not readable.
         """
-        from ...analysis import _case_from_record
-
         folder = Path(folder)
-        for name in IEEJ_ANALYSIS_FILES:
-            if not (folder / name).exists():
-                raise ResultsError(f"{folder}: {name} is missing (re-run `hddbench simulate`)")
+        require_analysis_files(folder, IEEJ_ANALYSIS_FILES)
         try:
-            rec = json.loads((folder / "analysis.json").read_text())
-            with np.load(folder / "analysis.npz") as z:
-                d = {k: z[k] for k in z.files}
-            cases = [_case_from_record(c, d, i) for i, c in enumerate(rec["cases"])]
+            rec, d, cases = load_analysis_files(folder)
             return cls(
                 cases, tuple(str(p) for p in d["paths"]), d["path_open_loop"], int(d["nominal"]),
                 float(d["sample_time"]), d["spectrum_hz"], d["spectrum_yc"], d["spectrum_ycp"],
