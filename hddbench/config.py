@@ -602,18 +602,7 @@ def experiment_from_dict(raw: dict[str, Any], source: str, base: Path) -> RunCon
     base = Path(base)
     plant_selection, plants = resolve_plant(exp.plant, base, source)
     dist, replay = resolve_disturbances(exp.disturbances, base, source)
-    # controller
-    if isinstance(exp.controller, str):
-        cpath = base / exp.controller
-        if not cpath.exists():
-            raise ConfigError(
-                f"controller file '{exp.controller}' not found (relative to {base})",
-                source,
-                "controller",
-            )
-        spec = load_controller_file(cpath)
-    else:
-        spec = _controller_spec(exp.controller, source, "controller.")
+    spec = resolve_controller(exp.controller, base, source, "controller")
     return RunConfig(
         exp.name,
         exp.description,
@@ -625,6 +614,29 @@ def experiment_from_dict(raw: dict[str, Any], source: str, base: Path) -> RunCon
         spec,
         exp.simulation,
     )
+
+
+def resolve_controller(
+    value: str | dict[str, Any], base: Path, source: str, key: str
+) -> ControllerSpec:
+    """The controller at ``key`` of an experiment: a controller file (relative to ``base``)
+    or an inline mapping.
+
+    Raises
+    ------
+    ConfigError
+        The file does not exist, or the controller is invalid (naming ``source`` and ``key``).
+    """
+    if isinstance(value, str):
+        cpath = base / value
+        if not cpath.exists():
+            raise ConfigError(
+                f"controller file '{value}' not found (relative to {base})",
+                source,
+                key,
+            )
+        return load_controller_file(cpath)
+    return _controller_spec(value, source, f"{key}.")
 
 
 def select_cases(

@@ -35,9 +35,8 @@ from ..config import (
     PlantSelection,
     ReplayConfig,
     StrictModel,
-    _controller_spec,
-    load_controller_file,
     load_yaml,
+    resolve_controller,
     resolve_disturbances,
     resolve_plant,
     validate,
@@ -329,17 +328,8 @@ def load_seek_experiment(path: Path) -> SeekConfig:
             "feedforward",
         )
     feedback: ControllerSpec | None = None
-    if isinstance(exp.feedback, str):
-        cpath = base / exp.feedback
-        if not cpath.exists():
-            raise ConfigError(
-                f"controller file '{exp.feedback}' not found (relative to {base})",
-                source,
-                "feedback",
-            )
-        feedback = load_controller_file(cpath)
-    elif isinstance(exp.feedback, dict):
-        feedback = _controller_spec(exp.feedback, source, "feedback.")
+    if exp.feedback is not None:
+        feedback = resolve_controller(exp.feedback, base, source, "feedback")
     return SeekConfig(
         exp.name,
         exp.description,
