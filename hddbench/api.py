@@ -429,6 +429,39 @@ def run_config(
     return Run(out)
 
 
+def _experiment_config(
+    experiment: str | Path | dict[str, Any],
+    revolutions: int | None,
+    seeds: int | None,
+    cases: Sequence[int] | str | None,
+    caller: str,
+) -> RunConfig:
+    """The :class:`hddbench.config.RunConfig` of :func:`run` and :func:`predict`: a YAML path
+    or a mapping (files relative to the working directory), with their overrides applied.
+
+    Raises
+    ------
+    ConfigError
+        ``experiment`` is neither (naming ``caller``), or the experiment is invalid.
+    """
+    from .config import experiment_from_dict, load_experiment
+
+    if isinstance(experiment, dict):
+        cfg = experiment_from_dict(experiment, "experiment", Path.cwd())
+    elif isinstance(experiment, (str, Path)):
+        cfg = load_experiment(Path(experiment))
+    else:
+        raise ConfigError(
+            f"an experiment is a YAML path or a mapping, got {type(experiment).__name__}",
+            caller,
+        )
+    cfg = cfg.with_simulation(revolutions=revolutions, seeds=seeds)
+    spec = _cases_spec(cases)
+    if spec:
+        cfg = cfg.with_cases(spec)
+    return cfg
+
+
 def _cases_spec(cases: Sequence[int] | str | None) -> str | None:
     if cases is None:
         return None
@@ -489,21 +522,7 @@ def run(
     >>> r.stable
     [True]
     """
-    from .config import experiment_from_dict, load_experiment
-
-    if isinstance(experiment, dict):
-        cfg = experiment_from_dict(experiment, "experiment", Path.cwd())
-    elif isinstance(experiment, (str, Path)):
-        cfg = load_experiment(Path(experiment))
-    else:
-        raise ConfigError(
-            f"an experiment is a YAML path or a mapping, got {type(experiment).__name__}",
-            "hddbench.run()",
-        )
-    cfg = cfg.with_simulation(revolutions=revolutions, seeds=seeds)
-    spec = _cases_spec(cases)
-    if spec:
-        cfg = cfg.with_cases(spec)
+    cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.run()")
     return run_config(cfg, analyse=analyse, progress=progress, max_memory=max_memory)
 
 
@@ -539,22 +558,9 @@ def predict(
     >>> 7.5 < p.metrics["cases"][0]["nrpe_3sigma"] < 8.7
     True
     """
-    from .config import experiment_from_dict, load_experiment
     from .predict import predict_experiment
 
-    if isinstance(experiment, dict):
-        cfg = experiment_from_dict(experiment, "experiment", Path.cwd())
-    elif isinstance(experiment, (str, Path)):
-        cfg = load_experiment(Path(experiment))
-    else:
-        raise ConfigError(
-            f"an experiment is a YAML path or a mapping, got {type(experiment).__name__}",
-            "hddbench.predict()",
-        )
-    cfg = cfg.with_simulation(revolutions=revolutions, seeds=seeds)
-    spec = _cases_spec(cases)
-    if spec:
-        cfg = cfg.with_cases(spec)
+    cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
     return predict_experiment(cfg, phases=phases)
 
 
