@@ -376,6 +376,14 @@ class ControllerSpec:
     design_plant: str | None
     key: str = ""  # where the controller sits in ``source`` ("controller" inline, "" a file)
 
+    def as_data(self) -> dict[str, Any]:
+        """The controller as plain data: ``kind``, every key of its config, ``plant``
+        (the design plant, when given)."""
+        data = {"kind": self.kind, **self.config.model_dump(mode="json")}
+        if self.design_plant:
+            data["plant"] = self.design_plant
+        return data
+
 
 class OnPlantSet:
     """What every resolved experiment on a plant set shares (:class:`RunConfig`, the seek
@@ -386,10 +394,28 @@ class OnPlantSet:
 
     plants: PlantSet
     plant_selection: Any
+    disturbances: Any
+    replay_path: Path | None
 
     def resolved(self) -> dict[str, Any]:
         """The resolved config as plain data (what ``config.yaml`` of a run holds)."""
         raise NotImplementedError
+
+    def _resolved_plant(self) -> Any:
+        """``plant`` of :meth:`resolved`: the set's name or the selection as plain data."""
+        return (
+            self.plant_selection
+            if isinstance(self.plant_selection, str)
+            else self.plant_selection.model_dump()
+        )
+
+    def _resolved_disturbances(self) -> Any:
+        """``disturbances`` of :meth:`resolved`: ``{replay: file}`` or the config as data."""
+        return (
+            {"replay": str(self.replay_path)}
+            if self.replay_path
+            else self.disturbances.model_dump()
+        )
 
     @property
     def hash(self) -> str:
@@ -431,25 +457,12 @@ class RunConfig(OnPlantSet):
 
     def resolved(self) -> dict[str, Any]:
         """The resolved config as plain data (what ``config.yaml`` of a run holds)."""
-        plant = (
-            self.plant_selection
-            if isinstance(self.plant_selection, str)
-            else self.plant_selection.model_dump()
-        )
-        dist: Any = (
-            {"replay": str(self.replay_path)}
-            if self.replay_path
-            else self.disturbances.model_dump()  # type: ignore[union-attr]
-        )
-        ctrl = {"kind": self.controller.kind, **self.controller.config.model_dump(mode="json")}
-        if self.controller.design_plant:
-            ctrl["plant"] = self.controller.design_plant
         return {
             "name": self.name,
             "description": self.description,
-            "plant": plant,
-            "disturbances": dist,
-            "controller": ctrl,
+            "plant": self._resolved_plant(),
+            "disturbances": self._resolved_disturbances(),
+            "controller": self.controller.as_data(),
             "simulation": self.simulation.model_dump(),
         }
 

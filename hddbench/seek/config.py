@@ -221,33 +221,19 @@ class SeekConfig(OnPlantSet):
 
     def resolved(self) -> dict[str, Any]:
         """The resolved config as plain data (``config.yaml`` of a run)."""
-        plant = (
-            self.plant_selection
-            if isinstance(self.plant_selection, str)
-            else self.plant_selection.model_dump()
-        )
-        dist: Any = (
-            {"replay": str(self.replay_path)}
-            if self.replay_path
-            else self.disturbances.model_dump()  # type: ignore[union-attr]
-        )
         ffs = []
         for ff in self.feedforwards:
             entry = {"name": ff.name, **ff.config.model_dump(mode="json", exclude={"name"})}
             if ff.path is not None:  # as written (relative), and what the file holds
                 entry["file_sha256"] = hashlib.sha256(ff.path.read_bytes()).hexdigest()[:16]
             ffs.append(entry)
-        fb = None
-        if self.feedback is not None:
-            fb = {"kind": self.feedback.kind, **self.feedback.config.model_dump(mode="json")}
-            if self.feedback.design_plant:
-                fb["plant"] = self.feedback.design_plant
+        fb = self.feedback.as_data() if self.feedback is not None else None
         return {
             "name": self.name,
             "task": "seek",
             "description": self.description,
-            "plant": plant,
-            "disturbances": dist,
+            "plant": self._resolved_plant(),
+            "disturbances": self._resolved_disturbances(),
             "seek": self.settings.model_dump(mode="json"),
             "feedforward": ffs,
             "feedback": fb,

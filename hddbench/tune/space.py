@@ -61,10 +61,7 @@ class Parameter:
 
 def controller_data(cfg: Any) -> dict[str, Any]:
     """The experiment's controller config as plain data (``kind``, every key, ``plant``)."""
-    spec = cfg.controller
-    data = {"kind": spec.kind, **spec.config.model_dump(mode="json")}
-    if spec.design_plant:
-        data["plant"] = spec.design_plant
+    data: dict[str, Any] = cfg.controller.as_data()
     return data
 
 
