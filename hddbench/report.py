@@ -108,6 +108,15 @@ def nominal_signals(z: Any, nominal: int) -> dict[str, Any]:
     return {"pes": pes, "control": control}
 
 
+def write_compare_csv(path: Path, head: list[str], rows: list[list[Any]]) -> None:
+    """``compare.csv``: the header and one row per run (a missing figure as an empty cell)."""
+    with path.open("w", newline="") as fh:
+        wr = csv.writer(fh)
+        wr.writerow(head)
+        for row in rows:
+            wr.writerow(["" if v is None else v for v in row])
+
+
 def load_run_data(folder: Path, run_info: dict[str, Any] | None = None) -> RunData:
     """Read a run folder (``run_info`` replaces ``run.json`` while a run is being written)."""
     folder = Path(folder)
@@ -558,11 +567,7 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
         row += [s["worst"].get(m) for m in ("gain_margin_db", "phase_margin_deg")]
         rows.append(row)
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
-        with (tmp / "compare.csv").open("w", newline="") as fh:
-            wr = csv.writer(fh)
-            wr.writerow(head)
-            for row in rows:
-                wr.writerow(["" if v is None else v for v in row])
+        write_compare_csv(tmp / "compare.csv", head, rows)
         md_rows = []
         for row in rows:
             cells = [str(v) for v in row[:4]]

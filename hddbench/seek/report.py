@@ -8,7 +8,6 @@ vibration spectra, 0-20 kHz).
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 from typing import Any
 
@@ -221,6 +220,7 @@ def rebuild_seek_report(run_dir: Path) -> Path:
 
 def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Path:
     """``compare.md``, ``compare.csv`` and ``compare_seek.png`` for several seek runs."""
+    from ..report import write_compare_csv
     from .plots import plot_compare_seek
 
     runs = []
@@ -246,11 +246,7 @@ def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
             worst_st.append(np.nan if v is None else v)
         bars.append((name, list(metrics["by_input"]), np.array(worst_st)))
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
-        with (tmp / "compare.csv").open("w", newline="") as fh:
-            wr = csv.writer(fh)
-            wr.writerow(head)
-            for row in rows:
-                wr.writerow(["" if v is None else v for v in row])
+        write_compare_csv(tmp / "compare.csv", head, rows)
         plot_compare_seek(tmp / "compare_seek.png", bars)
         md_rows = [[str(c) if not isinstance(c, float) else _fmt(c) for c in
                     ["–" if v is None else v for v in row]] for row in rows]

@@ -247,12 +247,12 @@ def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
     ResultsError
         A folder is not a complete IEEJ run, or ``out_dir`` exists without ``force``.
     """
-    import csv
 
     import yaml
 
     from ... import plots
     from ...metrics import METRICS
+    from ...report import write_compare_csv
     from ...results import atomic_directory, read_json, read_run
 
     runs = []
@@ -277,11 +277,7 @@ def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
                     + [s[agg].get(m) for m, agg in _COMPARE]
                     + [nomc.get(m) for m in _COMPARE_NOMINAL])
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
-        with (tmp / "compare.csv").open("w", newline="") as fh:
-            wr = csv.writer(fh)
-            wr.writerow(head)
-            for row in rows:
-                wr.writerow(["" if v is None else v for v in row])
+        write_compare_csv(tmp / "compare.csv", head, rows)
         first = runs[0][5]
         nyq = 0.5 / first.sample_time
         plots.plot_compare_sensitivity(tmp / "compare_sensitivity.png", [
