@@ -108,6 +108,21 @@ def nominal_signals(z: Any, nominal: int) -> dict[str, Any]:
     return {"pes": pes, "control": control}
 
 
+def read_config_yaml(folder: Path) -> dict[str, Any]:
+    """``config.yaml`` of a run folder (empty file: ``{}``).
+
+    Raises
+    ------
+    ResultsError
+        Missing or not YAML, naming the file.
+    """
+    try:
+        config: dict[str, Any] = yaml.safe_load((folder / "config.yaml").read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ResultsError(f"{folder}/config.yaml: cannot read ({exc})") from None
+    return config
+
+
 def write_compare_csv(path: Path, head: list[str], rows: list[list[Any]]) -> None:
     """``compare.csv``: the header and one row per run (a missing figure as an empty cell)."""
     with path.open("w", newline="") as fh:
@@ -121,10 +136,7 @@ def load_run_data(folder: Path, run_info: dict[str, Any] | None = None) -> RunDa
     """Read a run folder (``run_info`` replaces ``run.json`` while a run is being written)."""
     folder = Path(folder)
     run = run_info if run_info is not None else read_json(folder / "run.json")
-    try:
-        config = yaml.safe_load((folder / "config.yaml").read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ResultsError(f"{folder}/config.yaml: cannot read ({exc})") from None
+    config = read_config_yaml(folder)
     return RunData(folder, run, config, read_json(folder / "metrics.json"),
                    read_json(folder / "design.json"), RunAnalysis.read(folder))
 

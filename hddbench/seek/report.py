@@ -12,7 +12,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from ..cells import cell
 from ..errors import ResultsError
@@ -152,14 +151,12 @@ The toolbox's `evseek` (hddbench.seek.evaluate), on the output grid t = m dt:
 
 def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> Path:
     """Figures and ``report.md`` of a seek run folder from its stored files."""
+    from ..report import read_config_yaml
     from .plots import plot_seek_control, plot_seek_residual, plot_seek_response
 
     folder = Path(folder)
     run = run_info if run_info is not None else read_json(folder / "run.json")
-    try:
-        cfg = yaml.safe_load((folder / "config.yaml").read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ResultsError(f"{folder}/config.yaml: cannot read ({exc})") from None
+    cfg = read_config_yaml(folder)
     metrics = read_json(folder / "metrics.json")
     design = read_json(folder / "design.json")
     try:
