@@ -19,7 +19,6 @@ Run: ``python benchmarks/bench_ieej.py [--steps N] [--repeats R]``.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import subprocess
 import sys
@@ -27,94 +26,23 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
-from scipy.signal import cont2discrete, tf2ss
+
+from hddbench.problems.ieej_ds.reference import section6_loop
 
 REPO = Path(__file__).resolve().parents[1]
 EXPERIMENT = REPO / "configs" / "experiments" / "ieej-ds-example.yaml"
-DATA = REPO / "hddbench" / "data" / "ieej_ds"
 FULL_STEPS = 1_108_801
 CASES = 9
 
 
-def _modes(f_hz, kappa, zeta, gain, aw, az):
-    n = len(f_hz)
-    A = np.zeros((2 * n, 2 * n))
-    B = np.zeros((2 * n, 1))
-    C = np.zeros((1, 2 * n))
-    for i, (f, k, z) in enumerate(zip(f_hz, kappa, zeta, strict=True)):
-        w = (f * 2) * math.pi
-        A[2 * i, 2 * i] = -(2 * z * az * w * aw)
-        A[2 * i, 2 * i + 1] = -((w * aw) ** 2)
-        A[2 * i + 1, 2 * i] = 1.0
-        B[2 * i, 0] = 1.0
-        C[0, 2 * i + 1] = k * gain
-    return A, B, C
-
-
-def _zoh(A, B, C, h):
-    Ad, Bd, Cd, _, _ = cont2discrete((A, B, C, np.zeros((1, 1))), h, method="zoh")
-    return Ad, Bd, Cd
-
-
 def per_sample_loop(steps: int, case_index: int = 1) -> tuple[float, float, np.ndarray]:
-    """Wall and CPU seconds of ``steps`` fast steps of one case, and yc (section 6)."""
-    data = yaml.safe_load((DATA / "cases.yaml").read_text())
-    ctrl = yaml.safe_load((DATA / "example_controller.yaml").read_text())
-    rro = np.array([float(v) for v in (DATA / "rro.csv").read_text().splitlines()
-                    if v.strip() and not v.startswith("#")]) * 0.5e-10
-    case, nom = data["cases"][case_index], data["plant_nominal"]
-    Tsc = 1.0 / (7200 / 60 * 420) / 20
-    v, p = case["vcm"], case["pzt"]
-    Pv, Gv, Cv = _zoh(*_modes(nom["vcm"]["f_hz"], nom["vcm"]["kappa"], nom["vcm"]["zeta"],
-                              nom["vcm"]["Kp"], v["omega_factor"], v["zeta_factor"]), Tsc)
-    Ap, Bp, Cp = _modes(nom["pzt"]["f_hz"], nom["pzt"]["kappa"], nom["pzt"]["zeta"], 1.0,
-                        p["omega_factor"], p["zeta_factor"])
-    Pp, Gp, Cp = _zoh(Ap, Bp / p["dc_normaliser"], Cp * p["gain_factor"], Tsc)
-    tau = 2 * math.pi
-    num = 3e-10 * np.polymul([1.0, tau * 50], [1.0, 2 * 20 * (tau * 2000), (tau * 2000) ** 2])
-    den = np.polymul([1.0, tau * 3], [1.0, 2 * 0.1 * (tau * 250), (tau * 250) ** 2])
-    Pf, Gf, Cf = _zoh(*tf2ss(num, den)[:3], Tsc)
-    fans = []
-    for a, f, z in zip((0.6, 0.3, 1, 0.5, 0.3, 1, 1, 0.5, 2, 15, 10, 1.5, 2.5),
-                       (2200, 2937, 3300, 3545, 3980, 4220, 4380, 5072, 5370, 5850, 6660, 7670,
-                        9200),
-                       (0.008, 0.005, 0.005, 0.005, 0.002, 0.01, 0.008, 0.002, 0.003, 0.04,
-                        0.008, 0.003, 0.07), strict=True):
-        A = np.array([[-2 * z * f * 2 * math.pi, -((f * 2 * math.pi) ** 2)], [1.0, 0.0]])
-        fans.append(_zoh(A, np.array([[1.0], [0.0]]), np.array([[0.0, a]]), Tsc))
-    u = [np.random.RandomState(k).rand(steps, 1)[:, 0] - 0.5 for k in range(1, 15)]
-    blk = {n: [np.array(ctrl[n][k], float) for k in "ABCD"]
-           for n in ("Cd_vcm", "Cd_pzt", "Fm_vcm", "Fm_pzt")}
-    x = {n: np.zeros(b[0].shape[0]) for n, b in blk.items()}
-    xv, xp, xf = np.zeros(Pv.shape[0]), np.zeros(Pp.shape[0]), np.zeros(3)
-    xfan = [np.zeros(2) for _ in fans]
-    ud = {"vcm": 0.0, "pzt": 0.0}
-    uc = {"vcm": 0.0, "pzt": 0.0}
-    yc = np.zeros(steps)
+    """Wall and CPU seconds of ``steps`` fast steps of one case, and yc (section 6).
+
+    The blocks are discretised and the random inputs drawn before the clock starts.
+    """
+    loop = section6_loop(case_index, steps)
     t0, c0 = time.perf_counter(), time.process_time()
-    for n in range(steps):
-        y_p = float(Cp[0] @ xp)
-        yc_n = float(Cv[0] @ xv) + y_p + sum(float(c[0] @ xi) for (_, _, c), xi in
-                                             zip(fans, xfan, strict=True))
-        if n % 20 == 0:
-            e = rro[(n // 20) % 420] - yc_n
-            for act in ("vcm", "pzt"):
-                A, B, C, D = blk[f"Cd_{act}"]
-                ud[act] = float(C[0] @ x[f"Cd_{act}"] + D[0, 0] * e)
-                x[f"Cd_{act}"] = A @ x[f"Cd_{act}"] + B[:, 0] * e
-        if n % 10 == 0:
-            for act in ("vcm", "pzt"):
-                A, B, C, D = blk[f"Fm_{act}"]
-                uc[act] = float(C[0] @ x[f"Fm_{act}"] + D[0, 0] * ud[act])
-                x[f"Fm_{act}"] = A @ x[f"Fm_{act}"] + B[:, 0] * ud[act]
-        df = float(Cf[0] @ xf)
-        xf = Pf @ xf + Gf[:, 0] * u[0][n]
-        xv = Pv @ xv + Gv[:, 0] * (uc["vcm"] + df)
-        xp = Pp @ xp + Gp[:, 0] * uc["pzt"]
-        for i, (Pi, Gi, _) in enumerate(fans):
-            xfan[i] = Pi @ xfan[i] + Gi[:, 0] * u[1 + i][n]
-        yc[n] = yc_n
+    yc, _ = loop.run()
     return time.perf_counter() - t0, time.process_time() - c0, yc
 
 

@@ -1,9 +1,9 @@
 """The IEEJ dual-stage benchmark against its specification (IEEJ_DUAL_STAGE.md).
 
 - plant normalisation, random recipe and filters against the numbers the spec prints;
-- in ``port`` mode, yc and ycp of hddbench's lifted loop equal a per-sample loop written here
-  from the spec's section 6 (each block discretised on its own at Tsc, the port's update order)
-  to 1e-9 relative;
+- in ``port`` mode, yc and ycp of hddbench's lifted loop equal the per-sample loop of the spec's
+  section 6 (:mod:`hddbench.problems.ieej_ds.reference`: each block discretised on its own at
+  Tsc, the port's update order, none of hddbench's loop code) to 1e-9 relative;
 - the per-case 3 sigma(yc) and max|ycp| of the 9 cases over the full window match the source's
   figure values (section 8, +-0.02);
 - the dual-stage loop with the PZT path switched off equals the single-actuator VCM loop;
@@ -15,13 +15,11 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from scipy.signal import cont2discrete, tf2ss
 from typer.testing import CliRunner
 
 from hddbench.analysis import path_only
@@ -38,6 +36,7 @@ from hddbench.problems.ieej_ds.disturbances import (
     state_filter,
 )
 from hddbench.problems.ieej_ds.evaluation import evaluation_window
+from hddbench.problems.ieej_ds.reference import section6_loop
 from hddbench.problems.ieej_ds.run import ieej_loops, run_ieej
 from hddbench.run import design_controller
 from hddbench.simulate import simulate_loops
@@ -127,103 +126,11 @@ def test_disturbance_filters_equal_their_state_recursion():
         assert np.max(np.abs(y - ref)) <= 1e-10 * np.max(np.abs(ref))
 
 
-# ------------------------------------------------------------------------ per-sample loop
-def _modes(f_hz, kappa, zeta, gain, aw, az):
-    """Section 2.1 realisation, written out again here."""
-    n = len(f_hz)
-    A = np.zeros((2 * n, 2 * n))
-    B = np.zeros((2 * n, 1))
-    C = np.zeros((1, 2 * n))
-    for i, (f, k, z) in enumerate(zip(f_hz, kappa, zeta)):
-        w = (f * 2) * math.pi
-        A[2 * i, 2 * i] = -(2 * z * az * w * aw)
-        A[2 * i, 2 * i + 1] = -((w * aw) ** 2)
-        A[2 * i + 1, 2 * i] = 1.0
-        B[2 * i, 0] = 1.0
-        C[0, 2 * i + 1] = k * gain
-    return A, B, C
-
-
-def _zoh(A, B, C, h):
-    Ad, Bd, Cd, _, _ = cont2discrete((A, B, C, np.zeros((1, 1))), h, method="zoh")
-    return Ad, Bd, Cd
-
-
-def _per_sample_loop(case_index: int, n_fast: int):
-    """Section 6 of the spec, one fast step at a time (independent of hddbench's loop)."""
-    data = yaml.safe_load((DATA / "cases.yaml").read_text())
-    ctrl = yaml.safe_load((DATA / "example_controller.yaml").read_text())
-    rro = np.array([float(v) for v in (DATA / "rro.csv").read_text().splitlines()
-                    if v.strip() and not v.startswith("#")]) * 0.5e-10
-    case = data["cases"][case_index]
-    nom = data["plant_nominal"]
-    Ts = 1.0 / (7200 / 60 * 420)
-    Tsc = Ts / 20
-    v, p = case["vcm"], case["pzt"]
-    Av, Bv, Cv = _modes(nom["vcm"]["f_hz"], nom["vcm"]["kappa"], nom["vcm"]["zeta"],
-                        nom["vcm"]["Kp"], v["omega_factor"], v["zeta_factor"])
-    Ap, Bp, Cp = _modes(nom["pzt"]["f_hz"], nom["pzt"]["kappa"], nom["pzt"]["zeta"], 1.0,
-                        p["omega_factor"], p["zeta_factor"])
-    Bp = Bp / p["dc_normaliser"]
-    Cp = Cp * p["gain_factor"]
-    Pv, Gv, Cv = _zoh(Av, Bv, Cv, Tsc)
-    Pp, Gp, Cp = _zoh(Ap, Bp, Cp, Tsc)
-    tau = 2 * math.pi
-    num = np.convolve([3e-10, 3e-10 * tau * 50],
-                      [1.0, 2 * 20 * (tau * 2000), (tau * 2000) ** 2])
-    den = np.convolve([1.0, tau * 3], [1.0, 2 * 0.1 * (tau * 250), (tau * 250) ** 2])
-    Pf, Gf, Cf = _zoh(*tf2ss(num, den)[:3], Tsc)
-    fans = []
-    for a, f, z in zip((0.6, 0.3, 1, 0.5, 0.3, 1, 1, 0.5, 2, 15, 10, 1.5, 2.5),
-                       (2200, 2937, 3300, 3545, 3980, 4220, 4380, 5072, 5370, 5850, 6660,
-                        7670, 9200),
-                       (0.008, 0.005, 0.005, 0.005, 0.002, 0.01, 0.008, 0.002, 0.003, 0.04,
-                        0.008, 0.003, 0.07)):
-        A = np.array([[-2 * z * f * 2 * math.pi, -((f * 2 * math.pi) ** 2)], [1.0, 0.0]])
-        fans.append(_zoh(A, np.array([[1.0], [0.0]]), np.array([[0.0, a]]), Tsc))
-    u = [np.random.RandomState(k).rand(n_fast, 1)[:, 0] - 0.5 for k in range(1, 15)]
-    blocks = {}
-    for name in ("Cd_vcm", "Cd_pzt", "Fm_vcm", "Fm_pzt"):
-        b = ctrl[name]
-        blocks[name] = [np.array(b[k], float) for k in "ABCD"]
-    x = {name: np.zeros(blocks[name][0].shape[0]) for name in blocks}
-    xv, xp, xf = np.zeros(Pv.shape[0]), np.zeros(Pp.shape[0]), np.zeros(3)
-    xfan = [np.zeros(2) for _ in fans]
-    ud = {"vcm": 0.0, "pzt": 0.0}
-    uc = {"vcm": 0.0, "pzt": 0.0}
-    yc = np.zeros(n_fast)
-    ycp = np.zeros(n_fast)
-    for n in range(n_fast):
-        y_v = float(Cv[0] @ xv)
-        y_p = float(Cp[0] @ xp)
-        dp = sum(float(Cf_i[0] @ xi) for (_, _, Cf_i), xi in zip(fans, xfan))
-        yc_n = y_v + y_p + dp
-        if n % 20 == 0:
-            e = rro[(n // 20) % 420] - yc_n
-            for act in ("vcm", "pzt"):
-                A, B, C, D = blocks[f"Cd_{act}"]
-                ud[act] = float(C[0] @ x[f"Cd_{act}"] + D[0, 0] * e)
-                x[f"Cd_{act}"] = A @ x[f"Cd_{act}"] + B[:, 0] * e
-        if n % 10 == 0:
-            for act in ("vcm", "pzt"):
-                A, B, C, D = blocks[f"Fm_{act}"]
-                uc[act] = float(C[0] @ x[f"Fm_{act}"] + D[0, 0] * ud[act])
-                x[f"Fm_{act}"] = A @ x[f"Fm_{act}"] + B[:, 0] * ud[act]
-        df = float(Cf[0] @ xf)
-        xf = Pf @ xf + Gf[:, 0] * u[0][n]
-        xv = Pv @ xv + Gv[:, 0] * (uc["vcm"] + df)
-        xp = Pp @ xp + Gp[:, 0] * uc["pzt"]
-        for i, (Pi, Gi, _) in enumerate(fans):
-            xfan[i] = Pi @ xfan[i] + Gi[:, 0] * u[1 + i][n]
-        yc[n], ycp[n] = yc_n, y_p
-    return yc, ycp
-
-
 @pytest.mark.parametrize("case_index", [1, 8])
 def test_port_mode_equals_per_sample_loop(plants, controller, case_index):
     periods = 600  # 12,000 fast steps: through the transient into the regulated loop
     n_fast = periods * 20
-    yc_ref, ycp_ref = _per_sample_loop(case_index, n_fast)
+    yc_ref, ycp_ref = section6_loop(case_index, n_fast).run()
     dist = generate(IeejDisturbanceConfig(), n_fast, [0])
     lp = ieej_loops(plants.select([case_index]), controller)
     res = simulate_loops(lp, dist.loop_inputs(periods), sample_time=plants.timing.sample_time,
