@@ -6,8 +6,11 @@ PYTEST = $(PYTHON) -m pytest
 
 .PHONY: install run test test-fast check bench
 
+# An editable install compiles no bytecode; with PYTHONDONTWRITEBYTECODE=1 nothing ever would,
+# and every start would compile hddbench from source (about 0.25 s): compile it once here.
 install:
 	$(PYTHON) -m pip install -e ".[dev]"
+	$(PYTHON) -m compileall -q hddbench
 
 # The README's main job: the benchmark example controller on all 30 cases, 1000 revolutions.
 run: install

@@ -11,6 +11,11 @@ The machine may be shared, so the minimum over the repeats is reported, with the
 baseline's minimum (a machine-independent figure: the target of 1.2 s on an idle machine whose
 ``import numpy`` takes about 0.1 s is a ratio of about 12).
 
+hddbench's bytecode is compiled first (``python -m compileall``), as ``pip install`` and
+``make install`` do: an editable install run with ``PYTHONDONTWRITEBYTECODE=1`` (as on our
+development machines) otherwise compiles every hddbench module from source at each start,
+about 0.25 s more.
+
     python benchmarks/bench_startup.py [--repeats 5]
 """
 
@@ -43,6 +48,8 @@ def main() -> int:
     args = ap.parse_args()
     py = sys.executable
     times: dict[str, list[float]] = {"numpy": [], "cli": [], "simulate": []}
+    subprocess.run([py, "-m", "compileall", "-q", str(ROOT / "hddbench")], check=True,
+                   capture_output=True)
     with tempfile.TemporaryDirectory(prefix="hddbench-bench-startup-") as tmp:
         out = Path(tmp) / "demo"
         sim = [py, "-m", "hddbench", "simulate", str(DEMO), "--no-report", "--out", str(out),

@@ -19,7 +19,7 @@ from .cells import cell
 from .errors import ConfigError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .config import RunConfig
+    from .config import ControllerSpec, RunConfig
     from .controllers.base import Controller
     from .plants import PlantSet
     from .run import RunOutput
@@ -704,7 +704,7 @@ def design_with_plants(
 
     An experiment (a mapping or YAML with a ``controller`` key) gives its controller and its
     plant set; a controller config is designed on ``plant``, else its own ``plant:`` key, else
-    ``nss-v1``.  ``hddbench design`` calls this.
+    ``nss-v1``.
 
     Parameters
     ----------
@@ -717,9 +717,23 @@ def design_with_plants(
     -------
     (Controller, PlantSet)
     """
+    from .run import design_controller
+
+    spec, plants = design_inputs(controller_config, plant)
+    return design_controller(spec, plants), plants
+
+
+def design_inputs(
+    controller_config: str | Path | dict[str, Any],
+    plant: str | dict[str, Any] | None = None,
+) -> tuple[ControllerSpec, PlantSet]:
+    """The validated controller config and plant set :func:`design_with_plants` designs on.
+
+    ``hddbench design`` reads them first, so that it holds its output folder (named after the
+    controller) before the design is computed.
+    """
     from .config import _controller_spec as spec_of
     from .config import experiment_from_dict, resolve_plant_set
-    from .run import design_controller
 
     raw, source, base = _load_config(controller_config)
     if "controller" in raw:
@@ -734,7 +748,7 @@ def design_with_plants(
             spec = replace(spec, design_plant=None)
         else:
             plants = resolve_plant_set(spec.design_plant or "nss-v1", source, "plant")
-    return design_controller(spec, plants), plants
+    return spec, plants
 
 
 def _plant_set(plant: str | dict[str, Any], source: str) -> PlantSet:

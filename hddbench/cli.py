@@ -134,7 +134,7 @@ def simulate(
     The loop analysis (margins, S/T, spectra) runs for the report; with --no-report only when
     --margins asks for it.
     """
-    from .seek.config import is_seek_experiment
+    from .config import is_seek_experiment
 
     if is_seek_experiment(experiment):  # task: seek (hddbench.seek)
         from .seek.command import simulate_seek_command
@@ -216,7 +216,7 @@ def design(
     force: bool = typer.Option(False, "--force", help="replace an existing folder"),
 ) -> None:
     """Design a controller; print its summary; write design.json and controller.mat."""
-    from .seek.config import is_seek_experiment
+    from .config import is_seek_experiment
 
     if is_seek_experiment(config):  # task: seek: its feedforward inputs and feedback
         from .seek.command import design_seek_command
@@ -225,11 +225,14 @@ def design(
                             err_console=err_console)
         return
     from . import api
-    from .output_folders import default_folder
+    from .output_folders import default_folder, reserve
+    from .run import design_controller
 
-    ctrl, plants = api.design_with_plants(config)
-    out_dir = out or default_folder(ctrl.name, "design-", source=str(config), key="name")
-    rec = api.save_design(ctrl, out_dir, plants, force=force)
+    spec, plants = api.design_inputs(config)
+    out_dir = out or default_folder(spec.config.name, "design-", source=str(config), key="name")
+    with reserve(out_dir, force):  # before designing: a second design to out_dir stops at once
+        ctrl = design_controller(spec, plants)
+        rec = api.save_design(ctrl, out_dir, plants, force=force)
     _print_design(rec)
     console.print(f"wrote {out_dir}/design.json and controller.mat")
 
@@ -540,7 +543,7 @@ def sweep(
     ),
 ) -> None:
     """Robustness sweep: the experiment's controller on every perturbed plant of --perturb."""
-    from .seek.config import is_seek_experiment
+    from .config import is_seek_experiment
 
     if is_seek_experiment(experiment):  # task: seek (hddbench.seek.sweep)
         from .seek.command import sweep_seek_command

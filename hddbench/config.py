@@ -53,6 +53,7 @@ __all__ = [
     "resolve_plant_set",
     "resolve_plant",
     "resolve_disturbances",
+    "is_seek_experiment",
     "load_task_experiment",
 ]
 
@@ -582,10 +583,15 @@ def load_experiment(path: Path) -> RunConfig:
     return experiment_from_dict(load_yaml(path), str(path), path.parent)
 
 
+def is_seek_experiment(path: Path) -> bool:
+    """True when the YAML at ``path`` declares ``task: seek`` (:mod:`hddbench.seek`)."""
+    return load_yaml(Path(path)).get("task") == "seek"
+
+
 def load_task_experiment(path: Path) -> Any:
     """An experiment of any task: a :class:`RunConfig` (track following) or, for ``task: seek``,
     a :class:`hddbench.seek.config.SeekConfig`; both have ``name``, ``source`` and ``hash``."""
-    if load_yaml(Path(path)).get("task") == "seek":
+    if is_seek_experiment(path):
         from .seek.config import load_seek_experiment
 
         return load_seek_experiment(Path(path))

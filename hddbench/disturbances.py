@@ -27,6 +27,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import ConfigError
+from .flutter_coefficients import zoh_filter
+from .lfilter_kernel import lfilter
 from .timing import Timing
 
 __all__ = [
@@ -164,15 +166,10 @@ def flutter_filter(
     """``(b, a)`` of one flutter mode's shaping filter at Ts (exact ZOH), for unit white input.
 
     ``a_i 2 zeta_i w_i^2 / (s^2 + 2 zeta_i w_i s + w_i^2)`` with ``w_i = 2 pi f_i``; the output is
-    in track per unit of the drive sequence (module docstring).
+    in track per unit of the drive sequence (module docstring).  scipy.signal's cont2discrete
+    coefficients, the benchmark's modes read from their table (flutter_coefficients.py).
     """
-    from scipy.signal import cont2discrete
-
-    w = 2.0 * np.pi * mode.f_hz
-    num = [mode.amplitude * 2.0 * mode.zeta * w * w]
-    den = [1.0, 2.0 * mode.zeta * w, w * w]
-    numd, dend, _ = cont2discrete((num, den), sample_time, method="zoh")
-    return np.ravel(numd), np.asarray(dend, float)
+    return zoh_filter(mode.f_hz, mode.zeta, mode.amplitude, sample_time)
 
 
 def rro_phases(spec: DisturbanceSpec, seed: int) -> NDArray[np.float64]:
@@ -183,9 +180,6 @@ def rro_phases(spec: DisturbanceSpec, seed: int) -> NDArray[np.float64]:
 def _flutter(
     spec: DisturbanceSpec, timing: Timing, n: int, seeds: Sequence[int]
 ) -> NDArray[np.float64]:
-    # scipy.signal costs about a second to import: only runs with flutter load it.
-    from scipy.signal import lfilter
-
     Ts = timing.sample_time
     out = np.zeros((len(seeds), n))
     coeffs = [flutter_filter(mode, Ts) for mode in spec.flutter_modes]

@@ -11,8 +11,9 @@ The rules every folder hddbench writes (run, sweep, design, compare) follows:
   never a target.
 - **One writer.**  A run holds an exclusive lock ``.<name>.lock`` beside its target from before it
   computes until its folder is in place (:func:`reserve`); a second run to the same target stops
-  at once with "another run is writing X".  The lock is an ``flock``: the kernel releases it when
-  its process dies, so a killed run never leaves a stale lock.
+  at once with "another run is writing X".  The lock is an ``flock`` (on Windows a byte-range
+  lock): the kernel releases it when its process dies, so a killed run never leaves a stale
+  lock.
 - **Built aside, renamed into place.**  Files are written to ``.<name>.tmp-<pid>-<token>`` and the
   folder is renamed onto the target at the end (:func:`staged_folder`).  A target that appeared
   meanwhile is never deleted.  Temporary folders of dead runs (owner process gone) are removed
@@ -23,12 +24,14 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import importlib
 import json
 import logging
 import os
 import re
 import secrets
 import shutil
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -55,10 +58,11 @@ _STALE = re.compile(r"^\.(?P<name>.+)\.(?:tmp|old)-(?P<pid>\d+)-[0-9a-f]+$")
 _LEGACY_TMP = re.compile(r"^\.(?P<name>.+)\.(?:tmp|old)-[A-Za-z0-9_]+$")
 log = logging.getLogger("hddbench")
 
-try:  # POSIX: kernel-released locks
-    import fcntl
-except ImportError:  # pragma: no cover - non-POSIX systems use an exclusive-create lock file
-    fcntl = None  # type: ignore[assignment]
+#: How a run locks its target: ``flock`` (POSIX) or ``msvcrt`` (Windows byte-range locks); both
+#: are released by the kernel when the process dies, so a killed run never leaves a stale lock.
+_LOCKING = "msvcrt" if sys.platform == "win32" else "flock"
+#: Windows: the locked byte lies past the owner's pid, which other runs read to name it.
+_MSVCRT_LOCK_OFFSET = 1 << 20
 
 _HELD: dict[str, tuple[int, int]] = {}  # lock path -> (fd, depth): reentrant within a process
 
@@ -161,8 +165,10 @@ def _check_replaceable(target: Path, require_marker: bool = True) -> None:
 def _pid_alive(pid: int) -> bool:
     if pid == os.getpid():
         return True
-    if os.name != "posix":  # pragma: no cover - cannot probe safely: assume alive
-        return True
+    if os.name != "posix":  # os.kill would terminate the process there: ask psutil
+        import psutil
+
+        return bool(psutil.pid_exists(pid))
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -210,32 +216,44 @@ def _os_error(exc: OSError, target: Path, doing: str) -> ResultsError:
     return ResultsError(f"cannot {doing} {target}: {what}{hint}; nothing was written there")
 
 
+def _try_lock(fd: int) -> bool:
+    """Lock the file of ``fd`` exclusively without waiting; False if another process holds it."""
+    if _LOCKING == "msvcrt":
+        msvcrt: Any = importlib.import_module("msvcrt")
+        os.lseek(fd, _MSVCRT_LOCK_OFFSET, os.SEEK_SET)
+        try:
+            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+        except OSError:
+            return False
+        finally:
+            os.lseek(fd, 0, os.SEEK_SET)
+        return True
+    fcntl: Any = importlib.import_module("fcntl")
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    return True
+
+
 def _acquire(lock: Path, target: Path) -> int:
     while True:
-        if fcntl is None:  # pragma: no cover
-            try:
-                fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
-            except FileExistsError:
-                raise ResultsError(
-                    f"another run is writing {target} (lock {lock}; delete it if no hddbench "
-                    "is running)"
-                ) from None
-            os.write(fd, f"{os.getpid()}\n".encode())
-            return fd
         fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            owner = os.read(fd, 32).decode(errors="replace").strip()
+            locked = _try_lock(fd)
+            if not locked:
+                os.lseek(fd, 0, os.SEEK_SET)
+                owner = os.read(fd, 32).decode(errors="replace").strip()
+        except BaseException:
+            os.close(fd)
+            raise
+        if not locked:
             os.close(fd)
             who = f" (process {owner})" if owner.isdigit() else ""
             raise ResultsError(
                 f"another run is writing {target}{who}: wait for it to finish or choose "
                 "another --out"
-            ) from None
-        except BaseException:
-            os.close(fd)
-            raise
+            )
         try:  # the file we locked must still be the one at `lock` (a releaser unlinks it)
             same = os.path.samestat(os.fstat(fd), os.stat(lock))
         except FileNotFoundError:

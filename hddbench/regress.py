@@ -736,7 +736,7 @@ def check_experiment(
     name: str | None = None
     path = Path(baselines_dir) / f"{Path(experiment).stem}.json"
     try:
-        from .seek.config import is_seek_experiment
+        from .config import is_seek_experiment
 
         if is_seek_experiment(Path(experiment)):  # task: seek (hddbench.seek)
             from .seek.config import load_seek_experiment

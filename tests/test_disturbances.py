@@ -2,15 +2,21 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from scipy.linalg import solve_discrete_lyapunov
-from scipy.signal import cont2discrete
+from scipy.signal import cont2discrete, lfilter
 
+from hddbench import flutter_coefficients, lfilter_kernel
 from hddbench.disturbances import (
     NSS_FLUTTER_MODES,
     DisturbanceSpec,
+    FlutterMode,
     SourceSettings,
+    flutter_filter,
     generate,
     load_replay,
     rro_sequence,
@@ -88,3 +94,106 @@ def test_replay_roundtrip_and_length_check(seqs, tmp_path):
     np.testing.assert_array_equal(back.loop_inputs()[0], seqs.loop_inputs()[0])
     with pytest.raises(SimulationError, match="array 'torque' has .* needs"):
         load_replay(path, N + 220, 2)
+
+
+# --------------------------------------------------------------------------- flutter bits
+# The flutter sequences are scipy.signal's own (cont2discrete, lfilter) without importing it on
+# a run: tabulated coefficients (hddbench/flutter_coefficients.py) and lfilter's compiled kernel
+# (hddbench/lfilter_kernel.py).  Both must give scipy's bits exactly.
+
+
+def test_flutter_table_holds_cont2discrete_bits_of_every_standard_mode():
+    table = flutter_coefficients.tabulated()
+    entries = flutter_coefficients.standard_entries()
+    assert len(table) == len(entries) == 18  # 9 modes x (NSS, Ohno-Hara) sample times
+    for f_hz, zeta, amp, ts in entries:
+        w = 2.0 * np.pi * f_hz
+        numd, dend, _ = cont2discrete(
+            ([amp * 2.0 * zeta * w * w], [1.0, 2.0 * zeta * w, w * w]), ts, method="zoh"
+        )
+        b, a = flutter_coefficients.zoh_filter(f_hz, zeta, amp, ts)
+        assert b.tobytes() == np.ravel(numd).tobytes(), (f_hz, ts)
+        assert a.tobytes() == np.asarray(dend, float).tobytes(), (f_hz, ts)
+    # regenerated, the file would be the same: `python -m hddbench.flutter_coefficients`
+
+
+def test_a_mode_outside_the_table_is_computed():
+    mode = FlutterMode(f_hz=1234.5, zeta=0.02, amplitude=0.1)
+    assert flutter_coefficients.tabulated().get(
+        flutter_coefficients._key(1234.5, 0.02, 0.1, NSS_TIMING.sample_time)
+    ) is None
+    b, a = flutter_filter(mode, NSS_TIMING.sample_time)
+    cb, ca = flutter_coefficients.compute(1234.5, 0.02, 0.1, NSS_TIMING.sample_time)
+    assert b.tobytes() == cb.tobytes() and a.tobytes() == ca.tobytes()
+
+
+def _random_filters(rng):
+    """Stable (b, a) of orders 1-6 with a0 = 1 and a0 != 1, and the nine flutter filters."""
+    filters = [flutter_filter(m, NSS_TIMING.sample_time) for m in NSS_FLUTTER_MODES]
+    for order in range(1, 7):
+        poles = 0.95 * rng.uniform(-1, 1, order)
+        a = np.poly(poles) * rng.choice([1.0, 2.5])
+        filters.append((rng.standard_normal(order + 1), a))
+    return filters
+
+
+def test_lfilter_kernel_gives_scipy_lfilter_bits():
+    assert lfilter_kernel.compiled_kernel() is not None  # the fast route is really taken here
+    rng = np.random.default_rng(7)
+    x = rng.standard_normal(50_000)
+    for b, a in _random_filters(rng):
+        assert lfilter_kernel.lfilter(b, a, x).tobytes() == lfilter(b, a, x).tobytes()
+
+
+def test_lfilter_without_the_kernel_is_scipy_lfilter(monkeypatch):
+    monkeypatch.setattr(lfilter_kernel, "compiled_kernel", lambda: None)
+    rng = np.random.default_rng(8)
+    x = rng.standard_normal(1000)
+    for b, a in _random_filters(rng):
+        assert lfilter_kernel.lfilter(b, a, x).tobytes() == lfilter(b, a, x).tobytes()
+    # a changed private signature falls back too
+    monkeypatch.setattr(lfilter_kernel, "compiled_kernel", lambda: (lambda *args: 1 / 0.0))
+    with pytest.raises(ZeroDivisionError):  # (a kernel that fails otherwise is not hidden)
+        lfilter_kernel.lfilter([1.0], [1.0, -0.5], x)
+
+    def wrong_signature(b, a, x):
+        raise TypeError("_linear_filter() takes 3 arguments")
+
+    monkeypatch.setattr(lfilter_kernel, "compiled_kernel", lambda: wrong_signature)
+    assert lfilter_kernel.lfilter([1.0], [1.0, -0.5], x).tobytes() == lfilter(
+        [1.0], [1.0, -0.5], x
+    ).tobytes()
+
+
+def test_flutter_sequences_are_scipy_lfilter_of_the_seeded_draws():
+    """generate()'s flutter == the sum of scipy.signal.lfilter over the modes, bit for bit."""
+    n = 220 * 20
+    got = generate(DisturbanceSpec(), NSS_TIMING, n, [3]).flutter[0]
+    rng = np.random.default_rng([3, 3])  # (flutter source seed, run seed)
+    want = np.zeros(n)
+    for m in NSS_FLUTTER_MODES:
+        w = 2.0 * np.pi * m.f_hz
+        numd, dend, _ = cont2discrete(
+            ([m.amplitude * 2.0 * m.zeta * w * w], [1.0, 2.0 * m.zeta * w, w * w]),
+            NSS_TIMING.sample_time, method="zoh",
+        )
+        want += lfilter(np.ravel(numd), dend, rng.standard_normal(n))
+    assert got.tobytes() == want.tobytes()
+
+
+def test_kernel_loaded_before_scipy_signal_coexists_with_it():
+    """A process that filters first and imports scipy.signal later (a run, then its report)."""
+    code = (
+        "import sys, numpy as np\n"
+        "from hddbench.lfilter_kernel import lfilter\n"
+        "x = np.random.default_rng(1).standard_normal(5000)\n"
+        "y = lfilter([0.0, 0.2, 0.1], [1.0, -1.5, 0.7], x)\n"
+        "assert 'scipy.signal' not in sys.modules\n"
+        "import scipy.signal\n"
+        "assert scipy.signal.lfilter([0.0, 0.2, 0.1], [1.0, -1.5, 0.7], x).tobytes() == "
+        "y.tobytes()\n"
+        "assert lfilter([0.0, 0.2, 0.1], [1.0, -1.5, 0.7], x).tobytes() == y.tobytes()\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr

@@ -353,9 +353,10 @@ def test_no_report_run_imports_no_analysis_nor_plotting(tmp_path):
             "try:\n    app()\nexcept SystemExit as e:\n    assert not e.code, e.code")
     mods = _modules_after(code)
     assert (out / "metrics.json").exists()
-    # (scipy.signal is loaded for the flutter filters: its lfilter gives the benchmark's bits)
-    for heavy in ("control", "matplotlib", "hddbench.analysis", "hddbench.report",
-                  "hddbench.plots"):
+    # scipy.signal neither: the flutter filters are tabulated and run through lfilter's own
+    # compiled kernel (hddbench/flutter_coefficients.py, hddbench/lfilter_kernel.py)
+    for heavy in ("scipy.signal", "control", "matplotlib", "hddbench.analysis",
+                  "hddbench.report", "hddbench.plots"):
         assert heavy not in mods, heavy
 
 

@@ -214,6 +214,96 @@ def test_a_second_run_to_a_folder_being_written_stops_at_once(tmp_path):
     assert not out.exists()
 
 
+
+# Every command that computes before writing holds its folder first: a second one stops at once,
+# before its design, search or sweep (nothing is computed to be thrown away at the end).  The
+# command runs with its first computing step replaced by a failure that says so.
+COMPUTING_FAILS = """
+import sys
+import hddbench.run, hddbench.seek.run, hddbench.sweep.cases, hddbench.tune.search
+
+def computing(*args, **kwargs):
+    raise SystemExit("computed before holding the output folder")
+
+hddbench.run.design_controller = computing  # design (NSS), seek sweep
+hddbench.seek.run.seek_inputs = computing  # seek design
+hddbench.sweep.cases.expand_cases = computing  # seek sweep
+hddbench.tune.search.tune = computing  # tune (hddbench.tune.command is imported later)
+sys.argv = ["hddbench", *sys.argv[1:]]
+from hddbench.cli import app
+app()
+"""
+@pytest.mark.parametrize("command", [
+    ["design", str(DEMO_CTRL)],
+    ["design", str(CONFIGS / "experiments" / "seek-fsc-openloop.yaml")],
+    ["sweep", str(CONFIGS / "experiments" / "seek-fsc-openloop.yaml"), "--perturb",
+     "loop_gain=0.95|1.05"],
+    ["tune", "EXP", "--vary", "controller.stage1.num.2=0.5:1.5", "--budget", "4",
+     "--revolutions", "5"],
+], ids=["design", "seek-design", "seek-sweep", "tune"])
+def test_every_computing_command_holds_its_folder_before_computing(tmp_path, command):
+    out = tmp_path / "out"
+    command = [str(_experiment(tmp_path)) if c == "EXP" else c for c in command]
+    with reserve(out):  # another hddbench (here: this process) holds the folder
+        proc = subprocess.run(
+            [sys.executable, "-c", COMPUTING_FAILS, *command, "--out", str(out)],
+            capture_output=True, text=True, cwd=tmp_path, timeout=120,
+            env={**os.environ, "PYTHONPATH": str(REPO), "MPLBACKEND": "Agg"})
+    assert proc.returncode == 2, proc.stderr
+    assert f"another run is writing {out} (process {os.getpid()})" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert not out.exists()
+
+
+# Windows locks with msvcrt byte-range locks; here a stand-in with the same semantics (POSIX
+# record locks: per process, from the current position, released when the process dies).
+FAKE_MSVCRT = """
+import fcntl, os
+LK_NBLCK = 2
+def locking(fd, mode, nbytes):
+    assert mode == LK_NBLCK
+    fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB, nbytes, 0, os.SEEK_CUR)
+"""
+HOLD_WITH_MSVCRT = """
+import sys, time
+from pathlib import Path
+from hddbench import output_folders
+output_folders._LOCKING = "msvcrt"
+with output_folders.reserve(Path(sys.argv[1])):
+    print("held", flush=True)
+    time.sleep(120)
+"""
+
+
+def test_the_windows_lock_refuses_a_second_run_and_dies_with_its_process(tmp_path, monkeypatch):
+    import importlib.util
+
+    from hddbench import output_folders
+
+    (tmp_path / "fake").mkdir()
+    (tmp_path / "fake" / "msvcrt.py").write_text(FAKE_MSVCRT)
+    spec = importlib.util.spec_from_file_location("msvcrt", tmp_path / "fake" / "msvcrt.py")
+    fake = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fake)
+    monkeypatch.setitem(sys.modules, "msvcrt", fake)
+    monkeypatch.setattr(output_folders, "_LOCKING", "msvcrt")
+    out = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path / "fake"), str(REPO)])}
+    holder = subprocess.Popen([sys.executable, "-c", HOLD_WITH_MSVCRT, str(out)],
+                              stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(ResultsError, match=f"another run is writing .* \\(process "
+                                               f"{holder.pid}\\)"):
+            with reserve(out):
+                pass
+    finally:
+        holder.kill()  # as a crash would: the lock goes with the process
+        holder.wait(timeout=30)
+    with reserve(out):  # no stale lock to delete by hand
+        assert not out.exists()
+    assert not (tmp_path / ".run.lock").exists()
+
 @pytest.mark.parametrize("force", [False, True])
 def test_two_concurrent_runs_to_one_out(tmp_path, force):
     exp = _experiment(tmp_path)

@@ -112,24 +112,25 @@ def design_seek_command(experiment: Path, *, out: Path | None, force: bool, cons
     from scipy.io import savemat
 
     from ..loop import close_loop
-    from ..output_folders import default_folder
+    from ..output_folders import default_folder, reserve
     from ..results import atomic_directory, write_json
     from ..run import design_controller
     from .config import load_seek_experiment
     from .run import seek_design_record, seek_inputs, write_feedforward_csv
 
     cfg = load_seek_experiment(experiment)
-    ctrl = design_controller(cfg.feedback, cfg.plants) if cfg.feedback is not None else None
-    ffs, _ = seek_inputs(cfg)
-    timing = cfg.plants.timing
-    loops = [close_loop(p, ctrl, timing, 1) for p in cfg.plants] if ctrl is not None else None
-    rec = seek_design_record(cfg, ctrl, loops, ffs)
     out_dir = out or default_folder(cfg.name, "design-", source=cfg.source, key="name")
-    with atomic_directory(out_dir, force, kind="design") as tmp:
-        write_json(tmp / "design.json", rec)
-        write_feedforward_csv(tmp / "feedforward.csv", ffs)
-        if ctrl is not None:
-            savemat(tmp / "controller.mat", ctrl.to_mat_dict())
+    with reserve(out_dir, force):  # before designing: a second design to out_dir stops at once
+        ctrl = design_controller(cfg.feedback, cfg.plants) if cfg.feedback is not None else None
+        ffs, _ = seek_inputs(cfg)
+        timing = cfg.plants.timing
+        loops = [close_loop(p, ctrl, timing, 1) for p in cfg.plants] if ctrl is not None else None
+        rec = seek_design_record(cfg, ctrl, loops, ffs)
+        with atomic_directory(out_dir, force, kind="design") as tmp:
+            write_json(tmp / "design.json", rec)
+            write_feedforward_csv(tmp / "feedforward.csv", ffs)
+            if ctrl is not None:
+                savemat(tmp / "controller.mat", ctrl.to_mat_dict())
     t = Table(title=f"{cfg.name}: feedforward")
     for head in ("input", "kind", "N", "cost", "peak [A]", "energy [A^2]", "rest at step"):
         t.add_column(head, justify="left" if head in ("input", "kind", "cost") else "right")

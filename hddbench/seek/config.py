@@ -51,7 +51,6 @@ __all__ = [
     "SeekSimulation",
     "SeekExperimentFile",
     "SeekConfig",
-    "is_seek_experiment",
     "load_seek_experiment",
 ]
 
@@ -245,11 +244,6 @@ class SeekConfig(OnPlantSet):
         if seeds is None:
             return self
         return replace(self, simulation=self.simulation.model_copy(update={"seeds": seeds}))
-
-
-def is_seek_experiment(path: Path) -> bool:
-    """True when the YAML at ``path`` declares ``task: seek``."""
-    return load_yaml(Path(path)).get("task") == "seek"
 
 
 def _feedforward_name(cfg: TableFeedforward | FscFeedforward) -> str:

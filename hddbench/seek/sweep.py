@@ -21,7 +21,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..errors import ConfigError, ResultsError
+from ..errors import ConfigError
+from ..output_folders import reserve
 from ..plants import PlantSet
 from ..results import atomic_directory, now_iso, provenance, write_json
 from .config import SeekConfig
@@ -45,8 +46,17 @@ def run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, *, chunk_size: 
     ConfigError
         A bad perturbation spec or chunk size.
     ResultsError
-        ``out_dir`` exists and ``force`` is False.
+        ``out_dir`` exists and ``force`` is False, or another run is writing it.
     """
+    t0 = time.perf_counter()
+    started = now_iso()
+    out_dir = Path(out_dir)
+    with reserve(out_dir, force):  # before computing: a second sweep to out_dir stops at once
+        return _run_seek_sweep(cfg, perturb, out_dir, chunk_size, force, plots, t0, started)
+
+
+def _run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, chunk_size: int, force: bool,
+                    plots: bool, t0: float, started: str) -> dict[str, Any]:
     from ..config import config_hash
     from ..run import case_info, design_controller
     from ..sweep.cases import expand_cases
@@ -54,11 +64,6 @@ def run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, *, chunk_size: 
     from .feedforward import feedforward_records
     from .run import seek_inputs
 
-    t0 = time.perf_counter()
-    started = now_iso()
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not force:
-        raise ResultsError(f"{out_dir} already exists; choose another --out or pass --force")
     if chunk_size < 1:
         raise ConfigError(f"--chunk-size {chunk_size}: must be >= 1", "--chunk-size")
     spec = load_perturbation(perturb)

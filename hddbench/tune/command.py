@@ -37,7 +37,7 @@ def run_tune_command(
 ) -> None:
     """The body of ``hddbench tune`` (errors propagate to the CLI's ``user_errors``)."""
     from ..config import load_experiment
-    from ..results import ResultsError
+    from ..output_folders import default_folder, reserve
 
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     problem = getattr(cfg.plants, "problem", "nss")
@@ -63,9 +63,7 @@ def run_tune_command(
         raise ConfigError("a key is given twice: " + ", ".join(keys), "--vary")
     obj = parse_objective(objective)
     cons = [parse_constraint(c) for c in constraints]
-    out_dir = out or Path("results") / f"{cfg.name}-tuned"
-    if out_dir.exists() and not force:
-        raise ResultsError(f"{out_dir} already exists; choose another --out or pass --force")
+    out_dir = out or default_folder(cfg.name, suffix="-tuned", source=cfg.source, key="name")
     if isinstance(data.get("name"), str) and not data["name"].endswith("-tuned"):
         data["name"] += "-tuned"  # the tuned design's own name (controller.yaml, design.json)
     space = SearchSpace(data, params)
@@ -100,24 +98,25 @@ def run_tune_command(
         bar.update(task, completed=min(len(ev.trace), budget),
                    description=f"tune {cfg.name}: best {inc}, {ev.rate:.1f} eval/s")
 
-    try:
-        with bar:
-            result = tune(cfg, space, obj, cons, budget=budget, seed=seed,
-                          candidates=candidates, progress=progress)
-    except TuneInfeasible as exc:
-        from .output import write_infeasible_folder
+    with reserve(out_dir, force):  # before searching: a second tune to out_dir stops at once
+        try:
+            with bar:
+                result = tune(cfg, space, obj, cons, budget=budget, seed=seed,
+                              candidates=candidates, progress=progress)
+        except TuneInfeasible as exc:
+            from .output import write_infeasible_folder
 
-        if exc.trace:
-            write_infeasible_folder(exc.trace, out_dir, obj, cons, command, str(exc), force=force)
-            err_console.print(f"wrote the search trace to {out_dir}", highlight=False)
-        raise
-    from .output import write_tune_folder
+            if exc.trace:
+                write_infeasible_folder(exc.trace, out_dir, obj, cons, command, str(exc),
+                                        force=force)
+                err_console.print(f"wrote the search trace to {out_dir}", highlight=False)
+            raise
+        from .output import write_tune_folder
 
-    write_tune_folder(result, out_dir, obj, cons, command, force=force, report=report)
+        write_tune_folder(result, out_dir, obj, cons, command, force=force, report=report)
     _print(result, obj, cons, console)
     console.print(f"wrote {out_dir} (controller.yaml, trace.csv, trace.png, the verified run)",
                   highlight=False)
-
 
 def _print(result: Any, obj: Any, cons: list[Any], console: Console) -> None:
     t = Table(title=f"tune: {len(result.evaluations)} evaluations in {result.search_s:.1f} s "
