@@ -3,6 +3,7 @@
 Each repeat runs, in fresh processes and interleaved (so both see the same load):
 
 - the baseline ``python -c "import numpy"``;
+- ``python -c "import scipy.signal"``, for scale: what the run no longer imports;
 - ``python -c "import hddbench.cli"`` (the CLI's import cost alone);
 - ``python -m hddbench simulate configs/experiments/nss-v1-demo.yaml --no-report`` into a
   temporary folder: 30 cases x 1000 revolutions, design, simulation, metrics, run folder.
@@ -47,7 +48,7 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
     py = sys.executable
-    times: dict[str, list[float]] = {"numpy": [], "cli": [], "simulate": []}
+    times: dict[str, list[float]] = {"numpy": [], "scipy.signal": [], "cli": [], "simulate": []}
     subprocess.run([py, "-m", "compileall", "-q", str(ROOT / "hddbench")], check=True,
                    capture_output=True)
     with tempfile.TemporaryDirectory(prefix="hddbench-bench-startup-") as tmp:
@@ -57,12 +58,15 @@ def main() -> int:
         wall(sim)  # warm the file cache once (not counted)
         for _ in range(args.repeats):
             times["numpy"].append(wall([py, "-c", "import numpy"]))
+            times["scipy.signal"].append(wall([py, "-c", "import scipy.signal"]))
             times["cli"].append(wall([py, "-c", "import hddbench.cli"]))
             times["simulate"].append(wall(sim))
     base = min(times["numpy"])
     print(f"min of {args.repeats} interleaved repeats (machine shared: the minimum is the "
           "least disturbed)")
-    labels = {"numpy": 'python -c "import numpy"', "cli": 'python -c "import hddbench.cli"',
+    labels = {"numpy": 'python -c "import numpy"',
+              "scipy.signal": 'python -c "import scipy.signal" (not on the run)',
+              "cli": 'python -c "import hddbench.cli"',
               "simulate": "hddbench simulate nss-v1-demo.yaml --no-report"}
     for key, label in labels.items():
         t = min(times[key])
