@@ -99,6 +99,7 @@ __all__ = [
     "predict_loop",
     "predict_loops",
     "predict_experiment",
+    "check_predictable",
     "Prediction",
 ]
 
@@ -585,6 +586,38 @@ class Prediction:
     elapsed_s: float
 
 
+
+def check_predictable(cfg: Any, command: str) -> None:
+    """Refuse, in words, an experiment the predictor has no model of.
+
+    Parameters
+    ----------
+    cfg : RunConfig
+    command : str
+        Who asks (``"predict"``, ``"tune"``), named in the message.
+
+    Raises
+    ------
+    ConfigError
+        A plant set of another problem than NSS track following, or replayed disturbances
+        (recorded sequences have no noise model).
+    """
+    problem = getattr(cfg.plants, "problem", "nss")
+    if problem != "nss":
+        raise ConfigError(
+            f"{command} predicts the NSS track-following figures from their disturbance model; "
+            f"plant set '{cfg.plants.name}' is of the '{problem}' problem: simulate it instead",
+            cfg.source,
+            "plant",
+        )
+    if cfg.replay_path is not None or cfg.disturbances is None:
+        raise ConfigError(
+            f"{command} needs a generated disturbance set (recorded sequences have no noise "
+            "model); simulate this experiment instead",
+            cfg.source,
+            "disturbances",
+        )
+
 def predict_experiment(
     cfg: Any,
     *,
@@ -606,21 +639,7 @@ def predict_experiment(
 
     if phases not in PHASES:
         raise ConfigError(f"unknown phases '{phases}' (allowed: {', '.join(PHASES)})", "--phases")
-    problem = getattr(cfg.plants, "problem", "nss")
-    if problem != "nss":
-        raise ConfigError(
-            f"predict models the NSS track-following disturbances and figures; plant set "
-            f"'{cfg.plants.name}' is of the '{problem}' problem: simulate it instead",
-            cfg.source,
-            "plant",
-        )
-    if cfg.replay_path is not None or cfg.disturbances is None:
-        raise ConfigError(
-            "predict needs a generated disturbance set (recorded sequences have no noise model); "
-            "simulate this experiment instead",
-            cfg.source,
-            "disturbances",
-        )
+    check_predictable(cfg, "predict")
     timing = cfg.plants.timing
     sim = cfg.simulation
     if loops is None:

@@ -128,6 +128,20 @@ def test_bad_input_is_one_line_and_exit_2(args, expected, tmp_path):
     assert not (tmp_path / "t").exists()
 
 
+
+def test_experiments_the_predictor_has_no_model_of_are_refused(tmp_path):
+    """tune searches on the predictor: another problem or replayed disturbances, exit 2."""
+    replay = tmp_path / "replay.yaml"
+    replay.write_text("name: r\nplant: nss-v1\ndisturbances: {replay: rec.npz}\n"
+                      f"controller: {EXPERIMENTS.parent / 'controllers' / 'cra-pid-k1.yaml'}\n")
+    for exp, expected in [(EXPERIMENTS / "ieej-ds-example.yaml", "'ieej-ds' problem"),
+                          (replay, "tune needs a generated disturbance set")]:
+        res = runner.invoke(app, ["tune", str(exp), "--vary", "controller.tau=1e-3:3e-3",
+                                  "--out", str(tmp_path / "t")])
+        assert res.exit_code == 2, res.output
+        assert expected in res.output and len(res.output.strip().splitlines()) == 1, res.output
+        assert not (tmp_path / "t").exists()
+
 def test_parse_vary_kinds(cra_cfg):
     data = controller_data(cra_cfg)
     p = parse_vary("alpha.1=2:8", data)  # the controller. prefix is optional

@@ -38,22 +38,10 @@ def run_tune_command(
     """The body of ``hddbench tune`` (errors propagate to the CLI's ``user_errors``)."""
     from ..config import load_experiment
     from ..output_folders import default_folder, reserve
+    from ..predict import check_predictable
 
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
-    problem = getattr(cfg.plants, "problem", "nss")
-    if problem != "nss":
-        raise ConfigError(
-            f"tune predicts the NSS track-following figures; plant set '{cfg.plants.name}' is "
-            f"of the '{problem}' problem",
-            cfg.source,
-            "plant",
-        )
-    if cfg.replay_path is not None or cfg.disturbances is None:
-        raise ConfigError(
-            "tune predicts from the disturbance model; recorded sequences have none",
-            cfg.source,
-            "disturbances",
-        )
+    check_predictable(cfg, "tune")
     if not vary:
         raise ConfigError("give at least one --vary KEY=LO:HI", "--vary")
     data = controller_data(cfg)
