@@ -24,10 +24,20 @@ __all__ = ["plot_seek_control", "plot_seek_response", "plot_seek_residual",
 _DPI = 110
 
 
-def _grid(rows: int, cols: int) -> tuple[Any, NDArray]:
+def _panels(loop_gains: NDArray, input_labels: Sequence[str]
+            ) -> tuple[Any, list[tuple[Any, int, str, float, NDArray]]]:
+    """The figure and its panels ``(axes, input index, input label, loop gain, cases)``.
+
+    One row per seek input, one column per distinct loop gain; ``cases`` are the indices of
+    the cases at that gain, all overlaid in the panel.
+    """
+    gains = list(dict.fromkeys(np.round(loop_gains, 12)))
+    rows, cols = len(input_labels), len(gains)
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols + 0.6, 2.9 * rows + 0.6),
                              squeeze=False)
-    return fig, axes
+    panels = [(axes[i, j], i, lab, g, np.flatnonzero(np.isclose(loop_gains, g)))
+              for i, lab in enumerate(input_labels) for j, g in enumerate(gains)]
+    return fig, panels
 
 
 def _save(fig: Any, path: Path) -> Path:
@@ -44,19 +54,15 @@ def _gain_title(g: float) -> str:
 def plot_seek_control(path: Path, t_s: NDArray, control: NDArray, loop_gains: NDArray,
                       input_labels: Sequence[str], t_max_s: float = 2e-3) -> Path:
     """Control input [A] of every case, 0 to ``t_max_s``, per input (rows) and loop gain."""
-    gains = list(dict.fromkeys(np.round(loop_gains, 12)))
-    fig, axes = _grid(len(input_labels), len(gains))
+    fig, panels = _panels(loop_gains, input_labels)
     m = t_s <= t_max_s
-    for i, lab in enumerate(input_labels):
-        for j, g in enumerate(gains):
-            ax = axes[i, j]
-            sel = np.flatnonzero(np.isclose(loop_gains, g))
-            for c in sel:
-                ax.plot(t_s[m] * 1e3, control[c, i, m], lw=0.8)
-            ax.set_title(f"{lab}, {_gain_title(g)}", fontsize=9)
-            ax.set_xlabel("time [ms]")
-            ax.set_ylabel("control input [A]")
-            ax.grid(alpha=0.3)
+    for ax, i, lab, g, sel in panels:
+        for c in sel:
+            ax.plot(t_s[m] * 1e3, control[c, i, m], lw=0.8)
+        ax.set_title(f"{lab}, {_gain_title(g)}", fontsize=9)
+        ax.set_xlabel("time [ms]")
+        ax.set_ylabel("control input [A]")
+        ax.grid(alpha=0.3)
     return _save(fig, path)
 
 
@@ -65,53 +71,44 @@ def plot_seek_response(path: Path, t_s: NDArray, position: NDArray, loop_gains: 
                        band_track: float, t_max_s: float = 2e-3, span_track: float = 0.5
                        ) -> Path:
     """Head position near the target: 0-2 ms, target +- 0.5 track, the band and seek time."""
-    gains = list(dict.fromkeys(np.round(loop_gains, 12)))
-    fig, axes = _grid(len(input_labels), len(gains))
+    fig, panels = _panels(loop_gains, input_labels)
     m = t_s <= t_max_s
-    for i, lab in enumerate(input_labels):
+    for ax, i, lab, g, sel in panels:
         d = float(distances[i])
-        for j, g in enumerate(gains):
-            ax = axes[i, j]
-            sel = np.flatnonzero(np.isclose(loop_gains, g))
-            for c in sel:
-                ax.plot(t_s[m] * 1e3, position[c, i, m], lw=0.8)
-            for s in (-1.0, 1.0):
-                ax.axhline(d + s * band_track, color="r", ls=":", lw=1)
-            st = seek_time_ms[sel, i]
-            if np.any(np.isfinite(st)):
-                worst = float(np.nanmax(st))
-                ax.axvline(worst, color="r", ls=":", lw=1)
-                ax.text(worst, d - 2 * band_track, f" seek {worst:.3f} ms", color="r",
-                        fontsize=8)
-            unsettled = int(np.sum(~np.isfinite(st)))
-            note = f" ({unsettled} never settle)" if unsettled else ""
-            ax.set_xlim(0, t_max_s * 1e3)
-            ax.set_ylim(d - span_track, d + span_track)
-            ax.set_title(f"{lab}, {_gain_title(g)}{note}", fontsize=9)
-            ax.set_xlabel("time [ms]")
-            ax.set_ylabel("position [track]")
-            ax.grid(alpha=0.3)
+        for c in sel:
+            ax.plot(t_s[m] * 1e3, position[c, i, m], lw=0.8)
+        for s in (-1.0, 1.0):
+            ax.axhline(d + s * band_track, color="r", ls=":", lw=1)
+        st = seek_time_ms[sel, i]
+        if np.any(np.isfinite(st)):
+            worst = float(np.nanmax(st))
+            ax.axvline(worst, color="r", ls=":", lw=1)
+            ax.text(worst, d - 2 * band_track, f" seek {worst:.3f} ms", color="r", fontsize=8)
+        unsettled = int(np.sum(~np.isfinite(st)))
+        note = f" ({unsettled} never settle)" if unsettled else ""
+        ax.set_xlim(0, t_max_s * 1e3)
+        ax.set_ylim(d - span_track, d + span_track)
+        ax.set_title(f"{lab}, {_gain_title(g)}{note}", fontsize=9)
+        ax.set_xlabel("time [ms]")
+        ax.set_ylabel("position [track]")
+        ax.grid(alpha=0.3)
     return _save(fig, path)
 
 
 def plot_seek_residual(path: Path, f_hz: NDArray, spectrum: NDArray, loop_gains: NDArray,
                        input_labels: Sequence[str], f_max_hz: float = 2e4) -> Path:
     """|FFT| of the residual vibration (seek time + 10 ms), 0-20 kHz."""
-    gains = list(dict.fromkeys(np.round(loop_gains, 12)))
-    fig, axes = _grid(len(input_labels), len(gains))
+    fig, panels = _panels(loop_gains, input_labels)
     m = f_hz <= f_max_hz
-    for i, lab in enumerate(input_labels):
-        for j, g in enumerate(gains):
-            ax = axes[i, j]
-            sel = np.flatnonzero(np.isclose(loop_gains, g))
-            for c in sel:
-                if np.all(np.isfinite(spectrum[c, i, m])):
-                    ax.plot(f_hz[m] * 1e-3, spectrum[c, i, m], lw=0.8)
-            ax.set_title(f"{lab}, {_gain_title(g)}", fontsize=9)
-            ax.set_xlabel("frequency [kHz]")
-            ax.set_ylabel("FFT gain [track]")
-            ax.set_xlim(0, f_max_hz * 1e-3)
-            ax.grid(alpha=0.3)
+    for ax, i, lab, g, sel in panels:
+        for c in sel:
+            if np.all(np.isfinite(spectrum[c, i, m])):
+                ax.plot(f_hz[m] * 1e-3, spectrum[c, i, m], lw=0.8)
+        ax.set_title(f"{lab}, {_gain_title(g)}", fontsize=9)
+        ax.set_xlabel("frequency [kHz]")
+        ax.set_ylabel("FFT gain [track]")
+        ax.set_xlim(0, f_max_hz * 1e-3)
+        ax.grid(alpha=0.3)
     return _save(fig, path)
 
 
