@@ -22,14 +22,20 @@ def _f(v: Any) -> str:
     return "-" if v is None else f"{v:.4g}"
 
 
-def print_seek_table(metrics: dict[str, Any], title: str, console: Any, err_console: Any) -> None:
-    """Worst over cases per seek input; the cases that never settle or are unstable."""
+def _worst_table(title: str, last_column: str) -> Table:
+    """The columns of a worst-per-seek-input table: input, settled, each figure, a case."""
     t = Table(title=title)
     t.add_column("seek input")
     t.add_column("settled", justify="right")
     for m in SEEK_METRICS:
         t.add_column(f"worst {_HEADS[m]}", justify="right")
-    t.add_column("worst case")
+    t.add_column(last_column)
+    return t
+
+
+def print_seek_table(metrics: dict[str, Any], title: str, console: Any, err_console: Any) -> None:
+    """Worst over cases per seek input; the cases that never settle or are unstable."""
+    t = _worst_table(title, "worst case")
     for lab, s in metrics["by_input"].items():
         n = sum(1 for r in metrics["cases"] if r["input"] == lab)
         t.add_row(lab, f"{s['settled_rows']}/{n}", *(_f(s["worst"][m]) for m in SEEK_METRICS),
@@ -89,12 +95,8 @@ def sweep_seek_command(experiment: Path, perturb: str, *, out: Path | None, exec
     out_dir = out or default_folder(cfg.name, suffix="-sweep", source=cfg.source, key="name")
     summary = run_seek_sweep(cfg, perturb, out_dir, chunk_size=chunk_size, force=force,
                              plots=plots)
-    t = Table(title=f"seek sweep: {summary['cases']} cases, {summary['elapsed_s']:.2f} s")
-    t.add_column("seek input")
-    t.add_column("settled", justify="right")
-    for m in SEEK_METRICS:
-        t.add_column(f"worst {_HEADS[m]}", justify="right")
-    t.add_column("worst case (seek time)")
+    t = _worst_table(f"seek sweep: {summary['cases']} cases, {summary['elapsed_s']:.2f} s",
+                     "worst case (seek time)")
     for lab, e in summary["by_input"].items():
         t.add_row(lab, f"{e['settled']}/{e['cases']}", *(_f(e[m]["worst"]) for m in SEEK_METRICS),
                   str(e["seek_time_ms"]["worst_case"] or "-"))
