@@ -27,6 +27,7 @@ from hddbench.cli import app
 from hddbench.config import load_controller_file, load_experiment
 from hddbench.loop import close_loop
 from hddbench.plants import Plant, load_plant_set
+from hddbench.problems.ieej_ds.analysis import fft_envelope
 from hddbench.problems.ieej_ds.disturbances import (
     IeejDisturbanceConfig,
     fan_filters,
@@ -162,6 +163,30 @@ def test_figures_of_the_nine_cases_match_the_source(capsys):
 
 
 # ------------------------------------------------------------------------ generality
+def test_fft_envelope_is_the_max_of_each_log_band():
+    """Section 8's band envelope equals a per-band loop over the plain FFT written here, bit for
+    bit (rows of NaN included), and a sine's band holds 20 log10(A L / 2)."""
+    tsc, L, bands = 1e-5, 20001, 400
+    t = np.arange(L) * tsc
+    f_sine = 200.0 / ((L - 1) * tsc)  # on an FFT bin of the axis f_j = j / ((L-1) tsc)
+    x = np.vstack([np.random.default_rng(3).standard_normal(L),
+                   0.5 * np.cos(2 * np.pi * f_sine * (L - 1) / L * t), np.full(L, np.nan)])
+    fc, env = fft_envelope(x, tsc, 10.0, 40e3, bands)
+    mag = 20 * np.log10(np.maximum(np.abs(np.fft.rfft(x, axis=-1)), 1e-300))
+    f = np.arange(mag.shape[-1]) / ((L - 1) * tsc)
+    edges = np.geomspace(10.0, 40e3, bands + 1)
+    ref = np.full((3, bands), np.nan)
+    for b in range(bands):
+        sel = (f >= edges[b]) & (f < edges[b + 1])
+        if sel.any():
+            ref[:, b] = mag[:, sel].max(axis=-1)
+    np.testing.assert_array_equal(env, ref)
+    assert np.isnan(env).any(axis=1)[0]  # bands narrower than the bin spacing stay empty
+    np.testing.assert_allclose(fc, np.sqrt(edges[:-1] * edges[1:]), rtol=0)
+    b = np.searchsorted(edges, f_sine, side="right") - 1
+    assert env[1, b] == pytest.approx(20 * np.log10(0.5 * L / 2), abs=1e-6)
+
+
 def test_pzt_path_off_equals_the_vcm_loop_alone(plants, controller):
     periods = 400
     dist = generate(IeejDisturbanceConfig(), periods * 20, [0])

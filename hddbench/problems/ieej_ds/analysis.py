@@ -51,12 +51,14 @@ def fft_envelope(x: NDArray[np.float64], tsc: float, f_lo: float, f_hi: float,
     mag = 20.0 * np.log10(np.maximum(np.abs(np.fft.rfft(x, axis=-1)), 1e-300))
     f = np.arange(mag.shape[-1]) / ((L - 1) * tsc)
     edges = np.geomspace(f_lo, f_hi, bands + 1)
-    idx = np.searchsorted(edges, f, side="right") - 1
+    # f ascends, so each band's bins are one contiguous run [lo[b], hi[b]) of the FFT bins
+    lo = np.searchsorted(f, edges[:-1], side="left")
+    hi = np.searchsorted(f, edges[1:], side="left")
     out = np.full((*mag.shape[:-1], bands), np.nan)
-    inside = (idx >= 0) & (idx < bands)
-    for b in np.unique(idx[inside]):
-        sel = idx == b
-        out[..., b] = mag[..., sel].max(axis=-1)
+    full = hi > lo
+    if full.any():  # the max over each non-empty run, all bands in one reduction
+        out[..., full] = np.maximum.reduceat(mag[..., lo[0] : hi[-1]], lo[full] - lo[0],
+                                             axis=-1)
     return np.sqrt(edges[:-1] * edges[1:]), out
 
 
