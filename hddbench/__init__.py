@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 #: public name -> module that defines it
 _LAZY = {
     "evaluate": "hddbench.api",
+    "limit": "hddbench.api",
     "design": "hddbench.api",
     "save_design": "hddbench.api",
     "load_plant_set": "hddbench.api",
@@ -41,6 +42,7 @@ __all__ = [
     "evaluate",
     "run",
     "predict",
+    "limit",
     "design",
     "save_design",
     "load_plant_set",
@@ -59,7 +61,7 @@ __all__ = [
 if TYPE_CHECKING:  # pragma: no cover
     __version__: str
     from . import controllers, figures, predict
-    from .api import Run, design, evaluate, load_plant_set, save_design
+    from .api import Run, design, evaluate, limit, load_plant_set, save_design
     from .controllers.base import Controller, HoldSchedule
     from .errors import ConfigError, DesignError, HddbenchError, ResultsError, SimulationError
 

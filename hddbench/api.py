@@ -564,6 +564,53 @@ def predict(
     return predict_experiment(cfg, phases=phases)
 
 
+def limit(
+    experiment: str | Path | dict[str, Any],
+    *,
+    holds: Sequence[int] = (1, 2, 4),
+    cases: Sequence[int] | str | None = None,
+    intersample: bool = True,
+    convergence: bool = False,
+) -> Any:
+    """The minimum-variance limit of every case (``hddbench limit``).
+
+    Per case and hold structure, the smallest NRPE 3sigma any linear causal controller with
+    the experiment's sampling, delay and that many uniform hold segments reaches, and (with
+    ``intersample``) the smallest intersample position 3sigma (:mod:`hddbench.problems.nss_tf.
+    limit`).
+
+    Parameters
+    ----------
+    experiment : path or dict
+        As :func:`run` (its controller is not used).
+    holds : sequence of int
+        Hold segments per Ts of the controllers considered.
+    cases : list of int or str, optional
+        A subset of the cases.
+    intersample : bool
+        Also minimise the continuous (intersample) position.
+    convergence : bool
+        Keep every control-penalty step (``rho -> 0``) of the NRPE limit.
+
+    Returns
+    -------
+    hddbench.problems.nss_tf.limit.LimitResult
+        ``cases[i][j]`` (case i, hold ``holds[j]``), ``summary()``, ``as_dict()``.
+
+    Examples
+    --------
+    >>> import hddbench
+    >>> lim = hddbench.limit("configs/experiments/nss-v1-demo.yaml", cases=[0], holds=[2],
+    ...                      intersample=False)
+    >>> round(lim.cases[0][0].nrpe_3sigma, 2)
+    5.57
+    """
+    from .problems.nss_tf.limit import limit_experiment
+
+    cfg = _experiment_config(experiment, None, None, cases, "hddbench.limit()")
+    return limit_experiment(cfg, holds, intersample=intersample, convergence=convergence)
+
+
 def evaluate(
     controller: Any,
     plant: str | dict[str, Any] = "nss-v1",

@@ -208,6 +208,83 @@ def predict(
         console.print(f"wrote {json_out}")
 
 
+def _holds_option(text: str) -> tuple[int, ...]:
+    """``"1,2,4"`` -> (1, 2, 4); one line naming the option otherwise."""
+    from .errors import ConfigError
+
+    try:
+        holds = tuple(int(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        holds = ()
+    if not holds or min(holds) < 1:
+        raise ConfigError(f"--holds takes hold segment counts >= 1 such as 1,2,4; got '{text}'")
+    return holds
+
+
+@app.command()
+@user_errors
+def limit(
+    experiment: Path = typer.Argument(..., help="experiment YAML (its controller is not used)"),
+    holds: str = typer.Option("1,2,4", "--holds", help="hold segments per Ts, e.g. 1,2,4"),
+    cases: str | None = typer.Option(None, "--cases", help="e.g. 0,3,7-9 or m01"),
+    intersample: bool = typer.Option(
+        True, "--intersample/--samples-only", help="also minimise the intersample position"
+    ),
+    convergence: bool = typer.Option(False, "--convergence", help="show every rho step"),
+    json_out: Path | None = typer.Option(None, "--json", help="also write the table here"),
+) -> None:
+    """Minimum NRPE 3σ (and intersample position 3σ) any controller can reach, per case."""
+    from .cells import cell
+    from .config import load_experiment
+    from .problems.nss_tf.limit import limit_experiment
+
+    cfg = load_experiment(experiment)
+    if cases:
+        cfg = cfg.with_cases(cases)
+    res = limit_experiment(cfg, _holds_option(holds), intersample=intersample,
+                           convergence=convergence)
+    groups = [("NRPE", "nrpe_3sigma")]
+    if intersample:
+        groups += [("pos.", "position_3sigma"), ("NRPE(pos.)", "position_optimal_nrpe_3sigma")]
+    t = Table(title=f"{cfg.name}: minimum-variance limit, 3σ [%TP] "
+              f"({len(res.cases)} cases, {res.elapsed_s:.2f} s)")
+    t.add_column("case")
+    for head, _ in groups:
+        for r in res.holds:
+            t.add_column(f"{head} {r}x", justify="right")
+    for row in res.cases:
+        t.add_row(row[0].label, *[cell(getattr(c, k), 2) for _, k in groups for c in row])
+    summ = res.summary()
+    for stat in ("mean", "worst"):
+        t.add_row(stat, *[cell(summ[str(r)][k][stat], 2) for _, k in groups for r in res.holds])
+    console.print(t)
+    ring = ", ".join(f"{r}x {summ[str(r)]['nrpe_optimal_position_3sigma']['worst']:.3g}"
+                     for r in res.holds)
+    console.print(
+        "NRPE: minimum at the samples (random sources; RRO excluded); pos.: minimum position "
+        f"on the {cfg.simulation.intersample_points}-point intersample grid; NRPE(pos.): the "
+        "NRPE of the controller reaching pos. The NRPE-optimal controllers' intersample "
+        f"position (worst): {ring} %TP"
+    )
+    if convergence:
+        c = Table(title="convergence of the NRPE limit as rho -> 0 (rho / rho_scale)")
+        c.add_column("case")
+        c.add_column("holds", justify="right")
+        for rho, _ in res.cases[0][0].convergence:
+            c.add_column(f"{rho:.0e}", justify="right")
+        for row in res.cases:
+            for lim in row:
+                c.add_row(lim.label, str(lim.hold_segments),
+                          *[f"{v:.6f}" for _, v in lim.convergence])
+        console.print(c)
+    if json_out is not None:
+        from .results import write_json
+
+        json_out.parent.mkdir(parents=True, exist_ok=True)
+        write_json(json_out, res.as_dict())
+        console.print(f"wrote {json_out}")
+
+
 @app.command()
 @user_errors
 def design(

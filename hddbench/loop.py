@@ -47,12 +47,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .cache import cached_discretise_period
-from .controllers.base import Controller
+from .controllers.base import Controller, HoldSchedule
 from .lifting import merge_boundaries
 from .plants import Plant
 from .timing import Timing
 
-__all__ = ["LoopSegments", "OpenLoop", "ClosedLoop", "loop_segments", "open_loop", "close_loop"]
+__all__ = [
+    "LoopSegments", "OpenLoop", "ClosedLoop", "OpenPlant", "loop_segments", "open_loop",
+    "close_loop", "open_plant",
+]
 
 #: Stability threshold on the spectral radius of F.
 SCHUR_MARGIN = 1.0 - 1e-9
@@ -380,3 +383,46 @@ def close_loop(
     H = np.vstack(rows_x)
     J = np.vstack(rows_w)
     return ClosedLoop(F, G, H, J, controller.output_rows, ol.grid, plant.label, ol.monitors, g)
+
+
+@dataclass(frozen=True)
+class OpenPlant:
+    """The lifted plant alone (no controller): the hold values are its inputs.
+
+    ``X[k+1] = A X + Bu u + Bd d``, ``y = Cy X`` (head position at ``k Ts``),
+    ``p = Cp X + Dpu u + Dpd d`` (head position on the grid, before the output disturbance);
+    ``X = [xp; v[k-1]; ...]`` as in :func:`open_loop`, ``u`` the r hold values [A], ``d`` the T
+    torque samples [A] of the period.
+    """
+
+    A: NDArray[np.float64]
+    Bu: NDArray[np.float64]
+    Bd: NDArray[np.float64]
+    Cy: NDArray[np.float64]
+    Cp: NDArray[np.float64]
+    Dpu: NDArray[np.float64]
+    Dpd: NDArray[np.float64]
+    grid: NDArray[np.float64]
+
+
+def open_plant(
+    plant: Plant, hold: HoldSchedule, timing: Timing, grid_points: int = 1
+) -> OpenPlant:
+    """:func:`open_loop` with the hold values as inputs (a single-actuator plant).
+
+    The loop is linear in the controller, so input ``u_i`` is the open loop of the static
+    controller ``u = e_i e`` (unit on segment i, no states): the same lifting as every loop.
+    """
+    r = hold.count
+    Ts = timing.sample_time
+    loops = []
+    for i in range(r):
+        D = np.zeros((r, 1))
+        D[i, 0] = 1.0
+        unit = Controller(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((r, 0)), D, Ts, hold,
+                          name=f"unit hold {i + 1}")
+        loops.append(open_loop(plant, unit, timing, grid_points))
+    ol = loops[0]
+    Bu = np.hstack([o.Be for o in loops])
+    Dpu = np.hstack([o.Dpe for o in loops])
+    return OpenPlant(ol.A, Bu, ol.Bd, ol.Cy, ol.Cp, Dpu, ol.Dpd, ol.grid)

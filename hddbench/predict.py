@@ -20,7 +20,7 @@ diagonal, 18 states).  With unit white ``v = [e_s, e_f, e_t]`` the augmented loo
 (``G_s``, ``G_r``, ``G_t``: the columns of G for s, r, t; alike for J).  Its stationary state
 covariance is the solution of one discrete Lyapunov equation per case,
 
-    P = A P A' + B B'          (scipy.linalg.solve_discrete_lyapunov)
+    P = A P A' + B B'          (modal form, or hddbench.core.lyapunov.solve_stein)
 
 and the stationary output covariance is ``R(0) = C P C' + D D'``.  The simulation starts from
 rest (``Z[0] = 0``), so ``P_k = P - A^k P A'^k``; the window mean over ``k in [a, b)`` is exact
@@ -80,8 +80,9 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import block_diag, solve_discrete_lyapunov
+from scipy.linalg import block_diag
 
+from .core.lyapunov import solve_stein
 from .disturbances import DisturbanceSpec, flutter_filter, rro_phases, rro_sequence
 from .errors import ConfigError
 from .loop import ClosedLoop
@@ -369,13 +370,15 @@ def _schur_one(
     """The same for one loop by two Lyapunov equations (the route for ill-conditioned A).
 
     ``P = A P A' + B B'``, ``Q = A Q A' + P``: ``sum_{k=a}^{b-1} A^k P A'^k = A^a Q A'^a -
-    A^b Q A'^b``.
+    A^b Q A'^b``; both solved in A's Schur basis with extended-precision refinement
+    (:func:`hddbench.core.lyapunov.solve_stein`: 1e-12 relative on high-gain LQG loops, where
+    scipy's bilinear route gives 1e-6).
     """
     from .analysis import DiscreteResponse
 
     Bw = B[:, :nv]
-    P = solve_discrete_lyapunov(A, Bw @ Bw.T)
-    Q = solve_discrete_lyapunov(A, P)
+    P = solve_stein(A, Bw @ Bw.T)
+    Q = solve_stein(A, P)
     DD = np.einsum("ij,ij->i", D[:, :nv], D[:, :nv])
     var = []
     for a, b in spans:

@@ -1,0 +1,1 @@
+"""Core numerics that know no benchmark problem (state spaces in, numbers out)."""
