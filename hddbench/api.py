@@ -533,6 +533,7 @@ def predict(
     seeds: int | None = None,
     cases: Sequence[int] | str | None = None,
     phases: str = "seeds",
+    budget: bool = False,
 ) -> Any:
     """The expected figures of an experiment without simulating (``hddbench predict``).
 
@@ -544,6 +545,10 @@ def predict(
         As :func:`run`.
     phases : {"seeds", "random"}
         RRO phases of the experiment's seeds, or the expectation over uniform phases.
+    budget : bool
+        Add the PES budget (3sigma and variance share of each source, per case and in the
+        summary, ``metrics["cases"][i]["budget"]``) and the distance to the minimum-variance
+        limit (``nrpe_limit_3sigma``, ``limit_ratio``; :mod:`hddbench.problems.nss_tf.budget`).
 
     Returns
     -------
@@ -561,6 +566,12 @@ def predict(
     from .predict import predict_experiment
 
     cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
+    if budget:
+        from .problems.nss_tf.budget import predict_with_budget
+        from .run import design_controller
+
+        return predict_with_budget(cfg, design_controller(cfg.controller, cfg.plants),
+                                   phases=phases)
     return predict_experiment(cfg, phases=phases)
 
 

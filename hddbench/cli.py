@@ -184,6 +184,12 @@ def predict(
         "seeds", "--phases", help="RRO phases: seeds (those the run's seeds draw) | random"
     ),
     json_out: Path | None = typer.Option(None, "--json", help="also write the figures here"),
+    budget: bool = typer.Option(
+        False, "--budget", help="PES budget per source and the distance to the limit"
+    ),
+    budget_plot: Path | None = typer.Option(
+        None, "--budget-plot", help="cumulative 3σ against frequency of the nominal case (PNG)"
+    ),
 ) -> None:
     """Expected NRPE 3σ, RPEpp, PES 3σ and position 3σ of every case, without simulating."""
     from .config import load_experiment
@@ -192,7 +198,15 @@ def predict(
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     if cases:
         cfg = cfg.with_cases(cases)
-    pred = predict_experiment(cfg, phases=phases)
+    ctrl = None
+    if budget or budget_plot is not None:
+        from .problems.nss_tf.budget import predict_with_budget
+        from .run import design_controller
+
+        ctrl = design_controller(cfg.controller, cfg.plants)
+        pred = predict_with_budget(cfg, ctrl, phases=phases)
+    else:
+        pred = predict_experiment(cfg, phases=phases)
     print_metrics_table(
         pred.metrics,
         f"{cfg.name}: predicted ({cfg.simulation.revolutions} revolutions, RRO phases "
@@ -200,6 +214,14 @@ def predict(
         f"{pred.elapsed_s * 1e3:.0f} ms)",
         PREDICTED_METRICS,
     )
+    if ctrl is not None:
+        _print_budget(pred.metrics, cfg.name)
+    if budget_plot is not None:
+        from .problems.nss_tf.budget import write_budget_plot
+
+        assert ctrl is not None
+        write_budget_plot(budget_plot, cfg, ctrl, pred)
+        console.print(f"wrote {budget_plot}")
     if json_out is not None:
         from .results import write_json
 
@@ -208,81 +230,34 @@ def predict(
         console.print(f"wrote {json_out}")
 
 
-def _holds_option(text: str) -> tuple[int, ...]:
-    """``"1,2,4"`` -> (1, 2, 4); one line naming the option otherwise."""
-    from .errors import ConfigError
-
-    try:
-        holds = tuple(int(t) for t in text.split(",") if t.strip())
-    except ValueError:
-        holds = ()
-    if not holds or min(holds) < 1:
-        raise ConfigError(f"--holds takes hold segment counts >= 1 such as 1,2,4; got '{text}'")
-    return holds
-
-
-@app.command()
-@user_errors
-def limit(
-    experiment: Path = typer.Argument(..., help="experiment YAML (its controller is not used)"),
-    holds: str = typer.Option("1,2,4", "--holds", help="hold segments per Ts, e.g. 1,2,4"),
-    cases: str | None = typer.Option(None, "--cases", help="e.g. 0,3,7-9 or m01"),
-    intersample: bool = typer.Option(
-        True, "--intersample/--samples-only", help="also minimise the intersample position"
-    ),
-    convergence: bool = typer.Option(False, "--convergence", help="show every rho step"),
-    json_out: Path | None = typer.Option(None, "--json", help="also write the table here"),
-) -> None:
-    """Minimum NRPE 3σ (and intersample position 3σ) any controller can reach, per case."""
+def _print_budget(metrics: dict[str, Any], name: str) -> None:
+    """The PES budget table: 3σ per source (variance share), total, limit and distance."""
     from .cells import cell
-    from .config import load_experiment
-    from .problems.nss_tf.limit import limit_experiment
 
-    cfg = load_experiment(experiment)
-    if cases:
-        cfg = cfg.with_cases(cases)
-    res = limit_experiment(cfg, _holds_option(holds), intersample=intersample,
-                           convergence=convergence)
-    groups = [("NRPE", "nrpe_3sigma")]
-    if intersample:
-        groups += [("pos.", "position_3sigma"), ("NRPE(pos.)", "position_optimal_nrpe_3sigma")]
-    t = Table(title=f"{cfg.name}: minimum-variance limit, 3σ [%TP] "
-              f"({len(res.cases)} cases, {res.elapsed_s:.2f} s)")
+    sources = ("torque", "sensor", "flutter", "rro")
+    t = Table(title=f"{name}: PES budget, 3σ [%TP] (share of the variance)")
     t.add_column("case")
-    for head, _ in groups:
-        for r in res.holds:
-            t.add_column(f"{head} {r}x", justify="right")
-    for row in res.cases:
-        t.add_row(row[0].label, *[cell(getattr(c, k), 2) for _, k in groups for c in row])
-    summ = res.summary()
-    for stat in ("mean", "worst"):
-        t.add_row(stat, *[cell(summ[str(r)][k][stat], 2) for _, k in groups for r in res.holds])
-    console.print(t)
-    ring = ", ".join(f"{r}x {summ[str(r)]['nrpe_optimal_position_3sigma']['worst']:.3g}"
-                     for r in res.holds)
-    console.print(
-        "NRPE: minimum at the samples (random sources; RRO excluded); pos.: minimum position "
-        f"on the {cfg.simulation.intersample_points}-point intersample grid; NRPE(pos.): the "
-        "NRPE of the controller reaching pos. The NRPE-optimal controllers' intersample "
-        f"position (worst): {ring} %TP"
-    )
-    if convergence:
-        c = Table(title="convergence of the NRPE limit as rho -> 0 (rho / rho_scale)")
-        c.add_column("case")
-        c.add_column("holds", justify="right")
-        for rho, _ in res.cases[0][0].convergence:
-            c.add_column(f"{rho:.0e}", justify="right")
-        for row in res.cases:
-            for lim in row:
-                c.add_row(lim.label, str(lim.hold_segments),
-                          *[f"{v:.6f}" for _, v in lim.convergence])
-        console.print(c)
-    if json_out is not None:
-        from .results import write_json
+    for s in sources:
+        t.add_column(s, justify="right")
+    t.add_column("PES", justify="right")
+    t.add_column("NRPE", justify="right")
+    t.add_column("limit", justify="right")
+    t.add_column("NRPE/limit", justify="right")
 
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        write_json(json_out, res.as_dict())
-        console.print(f"wrote {json_out}")
+    def row(label: str, b: dict[str, Any], nrpe: Any, lim: Any, ratio: Any) -> list[str]:
+        return [label, *[f"{b[s]['pes_3sigma']:.2f} ({100 * b[s]['pes_share']:.0f}%)"
+                         for s in sources],
+                cell(b["total"]["pes_3sigma"], 2), cell(nrpe, 2), cell(lim, 2), cell(ratio, 3)]
+
+    for c in metrics["cases"]:
+        if c.get("stable") and "budget" in c:
+            t.add_row(*row(c["label"], c["budget"], c.get("nrpe_3sigma"),
+                           c.get("nrpe_limit_3sigma"), c.get("limit_ratio")))
+    s = metrics["summary"]
+    if s.get("budget"):
+        lr = s.get("limit_ratio", {})
+        t.add_row(*row("mean", s["budget"], None, None, lr.get("mean")))
+    console.print(t)
 
 
 @app.command()

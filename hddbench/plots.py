@@ -31,6 +31,7 @@ __all__ = [
     "plot_compare_psd",
     "plot_compare_sensitivity",
     "plot_compare_cases",
+    "plot_cumulative_budget",
     "TOOLBOX_NRPE_RANGE",
     "TOOLBOX_RPE_RANGE",
 ]
@@ -167,6 +168,36 @@ def plot_psd(
     if finite.size:
         ax.set_ylim(max(finite.min() - 10, finite.max() - 90), finite.max() + 8)
     ax.legend(loc="lower left", fontsize=8, ncol=2)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_cumulative_budget(
+    path: Path | None,
+    f: NDArray,
+    curves: dict[str, NDArray],
+    label: str,
+    limit_3sigma: float | None = None,
+    nyquist_hz: float | None = None,
+) -> Any:
+    """Cumulative PES 3sigma [%TP] below each frequency, per source and in total (``"total"``);
+    the NRPE limit as a horizontal line when given."""
+    fig, ax = plt.subplots(figsize=(9, 5))
+    sel = f >= 10.0
+    for name, c in curves.items():
+        if name == "total":
+            continue
+        ax.plot(f[sel], c[sel], lw=1.0, color=_SOURCE_COLOURS.get(name), label=name)
+    if "total" in curves:
+        ax.plot(f[sel], curves["total"][sel], lw=1.8, color="k", label="total (in variance)")
+    if limit_3sigma is not None:
+        ax.axhline(limit_3sigma, color="tab:blue", ls="--", lw=1.0,
+                   label=f"NRPE limit {limit_3sigma:.2f} %TP")
+    _freq_axis(ax, f[sel], nyquist_hz)
+    ax.set_ylabel("cumulative 3σ below f [%TP]")
+    ax.set_title(f"PES budget: cumulative 3σ against frequency (predicted), {label}")
+    ax.set_ylim(bottom=0.0)
+    ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
 

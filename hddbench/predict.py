@@ -58,6 +58,13 @@ averages over uniform phases (sampled; the response is linear in ``cos phi_h``, 
   ``3 sqrt(E[var])``.
 - **position 3sigma**: the same over all grid points ``p_1..p_g`` pooled (``N g`` values).
 
+**4. The PES budget.**  Every variance above is a sum over the independent sources: the
+random ones through their columns of ``B`` and ``D`` (``P`` and ``Phi`` are sums over input
+columns), the RRO through ``det``.  Per source, the PES variance (``N / (N - 1)`` times the
+random variance, or the RRO's windowed spread averaged over the seeds) and the NRPE variance
+(zero for the RRO) add up to the totals (``budget=True``; :mod:`hddbench.problems.nss_tf.budget`
+turns them into 3sigma contributions and shares).
+
 ``E[3 sqrt(var)]`` is taken as ``3 sqrt(E[var])``: the sample variance of 2e5 correlated
 samples has a relative spread below 1e-2, so the Jensen bias is below 1e-4.
 
@@ -414,6 +421,7 @@ def _predict_group(
     window: Window,
     phases: str,
     dr: _Draws,
+    budget: bool = False,
 ) -> list[dict[str, Any]]:
     """Figures of stable loops of one order and output layout, batched (module docstring)."""
     ns, rd, N = window.sectors, window.revolutions, window.samples
@@ -476,6 +484,24 @@ def _predict_group(
         )
     else:
         rpe_pp = np.ptp(d_pes + noise_rev, axis=2)
+    parts_budget: dict[str, tuple[NDArray, NDArray]] = {}
+    if budget:  # 4. the PES budget: every figure is a sum over the sources (module docstring)
+        nd = noise.Bf.shape[1]
+        cols = {"torque": np.arange(1 + nd, nv), "sensor": np.arange(0, 1),
+                "flutter": np.arange(1, 1 + nd)}
+        for src, cs in cols.items():
+            vr_s, va_s = _modal_variances(
+                lam, Cm, Bm[:, :, cs], np.einsum("cij,cij->ci", D[:, :, cs], D[:, :, cs]), spans
+            )
+            for j in (int(x) for x in np.flatnonzero(cond > _MODAL_COND)):
+                Bs = np.concatenate([B[j][:, cs], B[j][:, nv:]], axis=1)
+                Ds = np.concatenate([D[j][:, cs], D[j][:, nv:]], axis=1)
+                (vr_s[j], va_s[j]), _, _ = _schur_one(A[j], Bs, C[j], Ds, z[:1], cs.size, spans)
+            ph = np.sum(np.abs(h_pes[:, cs]) ** 2, axis=1)
+            ph = np.concatenate([ph, ph[:, 1 : (ns + 1) // 2][:, ::-1]], axis=1)
+            nrpe_s = rd / (rd - 1) * (vr_s[:, 0] - ph.mean(axis=1) / rd)
+            parts_budget[src] = (va_s[:, 0] * N / (N - 1), nrpe_s)
+        parts_budget["rro"] = (det_pes.mean(axis=1), np.zeros(len(loops)))
     scale = 3.0 * PERCENT_PER_TRACK
     per = {
         "rpe_pp": rpe_pp * PERCENT_PER_TRACK,
@@ -496,6 +522,11 @@ def _predict_group(
             entry["per_seed"] = {key: [float(v) for v in vals[i]] for key, vals in per.items()}
         entry["pes_random_3sigma"] = float(scale * np.sqrt(var_all[i, 0]))
         entry["modal"] = bool(cond[i] <= _MODAL_COND)
+        if budget:
+            entry["budget"] = {
+                src: {"pes_variance": float(pv[i]), "nrpe_variance": float(nv_[i])}
+                for src, (pv, nv_) in parts_budget.items()
+            }
         out.append(entry)
     return out
 
@@ -508,6 +539,7 @@ def predict_loops(
     *,
     phases: str = "seeds",
     samples: int = DEFAULT_SAMPLES,
+    budget: bool = False,
 ) -> list[dict[str, Any]]:
     """Predicted figures [%TP] of every case (module docstring), batched over the cases.
 
@@ -522,14 +554,17 @@ def predict_loops(
         over uniform phases.
     samples : int
         Draws for the RPEpp expectation (and the phases).
+    budget : bool
+        Add each source's share (module docstring, step 4).
 
     Returns
     -------
     list of dict
         Per case ``label``, ``stable``, ``spectral_radius`` and, for a stable loop,
         ``nrpe_3sigma``, ``rpe_pp``, ``pes_3sigma``, ``position_3sigma`` [%TP], ``per_seed``
-        (phases="seeds"), ``pes_random_3sigma`` (the random sources alone) and ``modal``
-        (which route solved it).
+        (phases="seeds"), ``pes_random_3sigma`` (the random sources alone), ``modal``
+        (which route solved it) and with ``budget`` the ``budget`` per source (``torque``,
+        ``sensor``, ``flutter``, ``rro``): ``pes_variance`` and ``nrpe_variance`` [track^2].
     """
     if phases not in PHASES:
         raise ConfigError(f"unknown phases '{phases}' (allowed: {', '.join(PHASES)})", "--phases")
@@ -549,7 +584,8 @@ def predict_loops(
                       "spectral_radius": float(lp.spectral_radius)}
     for idx in groups.values():
         for i, entry in zip(
-            idx, _predict_group([loops[i] for i in idx], noise, rro, window, phases, dr),
+            idx,
+            _predict_group([loops[i] for i in idx], noise, rro, window, phases, dr, budget),
             strict=True,
         ):
             out[i] = entry
@@ -564,9 +600,11 @@ def predict_loop(
     *,
     phases: str = "seeds",
     samples: int = DEFAULT_SAMPLES,
+    budget: bool = False,
 ) -> dict[str, Any]:
     """:func:`predict_loops` of one case."""
-    return predict_loops([loop], noise, rro, window, phases=phases, samples=samples)[0]
+    return predict_loops([loop], noise, rro, window, phases=phases, samples=samples,
+                         budget=budget)[0]
 
 
 @dataclass
@@ -628,8 +666,11 @@ def predict_experiment(
     loops: Sequence[ClosedLoop] | None = None,
     phases: str = "seeds",
     samples: int = DEFAULT_SAMPLES,
+    budget: bool = False,
 ) -> Prediction:
     """Predict every case of a :class:`hddbench.config.RunConfig` (its seeds and revolutions).
+
+    ``budget`` adds each source's variances to every case (:func:`predict_loops`).
 
     Raises
     ------
@@ -658,6 +699,7 @@ def predict_experiment(
         evaluation_window(timing, sim.revolutions),
         phases=phases,
         samples=samples,
+        budget=budget,
     )
     stable = np.array([c["stable"] for c in cases])
     per_case = {
