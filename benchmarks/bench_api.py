@@ -10,7 +10,7 @@ Measured in one process, minimum of several repeats, with named baselines:
   (interpreter start-up alone); the ratio is hddbench's import over numpy's;
 - evaluate: the first call (cold caches: disturbance draws and plant discretisations), then
   repeated calls with a *different* controller gain each time (what an optimiser does), against
-  the engine alone (:func:`hddbench.simulate.simulate_loops` on the same closed loops).
+  the engine alone (:func:`hddbench.core.simulate.simulate_loops` on the same closed loops).
 
 The controller is a user's single-rate design: the benchmark's example PID times three notches
 (4.1, 5, 8.2 kHz) discretised with python-control (Tustin, pre-warped), 8 states; it is stable
@@ -66,9 +66,9 @@ def user_controller(sample_time: float):
 def evaluate_times() -> dict[str, float]:
     """First call, later calls (new gain each time), and the engine alone [s]."""
     import hddbench
-    from hddbench.cache import clear_caches
-    from hddbench.metrics import evaluation_start
-    from hddbench.simulate import simulate_loops
+    from hddbench.core.memo import clear_caches
+    from hddbench.core.metrics import evaluation_start
+    from hddbench.core.simulate import simulate_loops
 
     ts = hddbench.load_plant_set("nss-v1").timing.sample_time
     base = user_controller(ts)
@@ -96,7 +96,7 @@ def evaluate_times() -> dict[str, float]:
 
     with threadpool_limits(limits=1, user_api="blas"):
         for _ in range(REPEATS_EVAL):
-            from hddbench.run import disturbance_sequences
+            from hddbench.problems.nss_tf.run import disturbance_sequences
 
             dist = disturbance_sequences(out.config, out.result.pes.shape[-1])
             t0 = time.perf_counter()

@@ -16,8 +16,8 @@ from hddbench.controllers.sdhinf._threads import single_threaded_blas
 from hddbench.controllers.sdhinf.design import _observable_coordinates, lifted_problem
 from hddbench.controllers.sdhinf.holds import HoldQuality, fit_nonuniform_segments, hold_function
 from hddbench.controllers.sdhinf.synthesis import synthesise
-from hddbench.lifting import uniform_boundaries
-from hddbench.plants import load_plant_set
+from hddbench.core.lifting import uniform_boundaries
+from hddbench.problems.nss_common.plants import load_plant_set
 
 
 def main() -> None:

@@ -3,11 +3,13 @@
 For each experiment (30 nss-v1 cases, 1000 revolutions, one seed) and the same designed
 controller:
 
-- ``from loops``: :func:`hddbench.predict.predict_loops` against ``simulate_loops`` plus the
+- ``from loops``: :func:`hddbench.problems.nss_tf.predict.predict_loops` against ``simulate_loops``
+plus the
   metrics (disturbances drawn first, as in benchmarks/bench_simulate.py), on the same lifted
   loops;
-- ``end to end``: :func:`hddbench.predict.predict_experiment` against
-  :func:`hddbench.run.run_experiment` (``analyse=False``), both closing the 30 loops themselves.
+- ``end to end``: :func:`hddbench.problems.nss_tf.predict.predict_experiment` against
+  :func:`hddbench.problems.nss_tf.run.run_experiment` (``analyse=False``), both closing the 30
+  loops themselves.
 
 Times are the minimum of several repeats (the machine is shared); the ratio is simulate /
 predict.  Run: ``python benchmarks/bench_predict.py``.
@@ -22,18 +24,18 @@ from pathlib import Path
 from threadpoolctl import threadpool_limits
 
 from hddbench.config import load_experiment
-from hddbench.disturbances import generate
-from hddbench.loop import close_loop
-from hddbench.metrics import evaluation_start, pes_metrics, position_3sigma
-from hddbench.predict import (
+from hddbench.core.loop import close_loop
+from hddbench.core.metrics import evaluation_start, pes_metrics, position_3sigma
+from hddbench.core.simulate import simulate_loops
+from hddbench.problems.nss_common.disturbances import generate
+from hddbench.problems.nss_tf.predict import (
     evaluation_window,
     noise_model,
     predict_experiment,
     predict_loops,
     rro_model,
 )
-from hddbench.run import design_controller, run_experiment
-from hddbench.simulate import simulate_loops
+from hddbench.problems.nss_tf.run import design_controller, run_experiment
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "configs" / "experiments"
 REPEATS = 3

@@ -29,8 +29,8 @@ import yaml
 from scipy.signal import cont2discrete, dlsim
 from threadpoolctl import threadpool_limits
 
-from hddbench.seek.config import load_seek_experiment
-from hddbench.seek.run import run_seek
+from hddbench.problems.nss_seek.config import load_seek_experiment
+from hddbench.problems.nss_seek.run import run_seek
 
 REPO = Path(__file__).resolve().parents[1]
 REPEATS = 5

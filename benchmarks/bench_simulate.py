@@ -30,11 +30,11 @@ import time
 import numpy as np
 
 from hddbench.controllers.baseline import nss_demo_controller
-from hddbench.disturbances import DisturbanceSpec, generate
-from hddbench.loop import close_loop
-from hddbench.metrics import evaluation_start, pes_metrics, position_3sigma
-from hddbench.plants import load_plant_set
-from hddbench.simulate import simulate_loops
+from hddbench.core.loop import close_loop
+from hddbench.core.metrics import evaluation_start, pes_metrics, position_3sigma
+from hddbench.core.simulate import simulate_loops
+from hddbench.problems.nss_common.disturbances import DisturbanceSpec, generate
+from hddbench.problems.nss_common.plants import load_plant_set
 
 REVOLUTIONS = 1000
 GRID = 8
@@ -199,7 +199,7 @@ def main() -> None:
     from pathlib import Path
 
     from hddbench.config import load_controller_file
-    from hddbench.run import design_controller
+    from hddbench.problems.nss_tf.run import design_controller
 
     ghf_file = Path(__file__).resolve().parents[1] / "configs/controllers/sdhinf-nss-v1.yaml"
     ctrl = design_controller(load_controller_file(ghf_file), load_plant_set("nss-v1"))

@@ -39,7 +39,7 @@ def _experiment() -> Path:
 def main() -> None:
     """Run the sweep on each executor and print the table."""
     from hddbench.config import load_experiment
-    from hddbench.sweep import parse_perturb, plan_sweep, run_sweep
+    from hddbench.tasks.sweep import parse_perturb, plan_sweep, run_sweep
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--gains", type=int, default=20, help="loop gains in 0.8..1.2")

@@ -1,8 +1,9 @@
 """The predictor against the simulation it predicts: the README's accuracy table.
 
 For each experiment (30 nss-v1 cases, 1000 revolutions, 5 seeds), every stable case: the
-relative difference [%] of :func:`hddbench.predict.predict_experiment` from the seeds' mean of
-:func:`hddbench.run.run_experiment`, worst and mean over the cases, per figure.
+relative difference [%] of :func:`hddbench.problems.nss_tf.predict.predict_experiment` from the
+seeds' mean of
+:func:`hddbench.problems.nss_tf.run.run_experiment`, worst and mean over the cases, per figure.
 tests/test_predict.py asserts the tolerances; this prints the numbers.
 
 Run: ``python benchmarks/predict_accuracy.py [EXPERIMENT ...]`` (names under
@@ -19,9 +20,9 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from hddbench.config import load_experiment
-from hddbench.loop import close_loop
-from hddbench.predict import predict_experiment
-from hddbench.run import design_controller, run_experiment
+from hddbench.core.loop import close_loop
+from hddbench.problems.nss_tf.predict import predict_experiment
+from hddbench.problems.nss_tf.run import design_controller, run_experiment
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "configs" / "experiments"
 DEFAULT = ("nss-v1-demo", "cra-k1", "cra-k1.25", "sdhinf-nss-v1-ghf", "sdhinf-nss-v1-uniform-2")

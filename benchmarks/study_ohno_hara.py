@@ -38,9 +38,9 @@ import yaml
 from hddbench.controllers.sdhinf import SdhinfConfig, design
 from hddbench.controllers.sdhinf.design import _observable_coordinates
 from hddbench.controllers.sdhinf.holds import HoldQuality
+from hddbench.core.lifting import uniform_boundaries
 from hddbench.errors import DesignError
-from hddbench.lifting import uniform_boundaries
-from hddbench.plants import load_plant_set
+from hddbench.problems.nss_common.plants import load_plant_set
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "controllers" / "sdhinf-ohno-hara.yaml"
 

@@ -24,17 +24,21 @@ _LAZY = {
     "save_design": "hddbench.api",
     "load_plant_set": "hddbench.api",
     "Run": "hddbench.api",
-    "Controller": "hddbench.controllers.base",
-    "HoldSchedule": "hddbench.controllers.base",
+    "run": "hddbench.api",
+    "predict": "hddbench.api",
+    "Controller": "hddbench.core.controller",
+    "HoldSchedule": "hddbench.core.controller",
     "HddbenchError": "hddbench.errors",
     "ConfigError": "hddbench.errors",
     "DesignError": "hddbench.errors",
     "SimulationError": "hddbench.errors",
     "ResultsError": "hddbench.errors",
 }
-#: ``hddbench.run`` / ``hddbench.predict`` are the modules hddbench/run.py / predict.py, callable
-#: as :func:`hddbench.api.run` / :func:`hddbench.api.predict`
-_SUBMODULES = ("run", "predict", "controllers", "figures")
+#: public submodule -> module it is (``hddbench.figures``: the NSS track-following figures)
+_SUBMODULES = {
+    "controllers": "hddbench.controllers",
+    "figures": "hddbench.problems.nss_tf.figures",
+}
 
 __all__ = [
     "__version__",
@@ -58,10 +62,11 @@ __all__ = [
 
 if TYPE_CHECKING:  # pragma: no cover
     __version__: str
-    from . import controllers, figures, predict
-    from .api import Run, design, evaluate, load_plant_set, save_design
-    from .controllers.base import Controller, HoldSchedule
+    from . import controllers
+    from .api import Run, design, evaluate, load_plant_set, predict, run, save_design
+    from .core.controller import Controller, HoldSchedule
     from .errors import ConfigError, DesignError, HddbenchError, ResultsError, SimulationError
+    from .problems.nss_tf import figures
 
 
 def _version() -> str:
@@ -80,7 +85,7 @@ def __getattr__(name: str) -> Any:
     elif name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
     elif name in _SUBMODULES:
-        value = importlib.import_module(f"{__name__}.{name}")
+        value = importlib.import_module(_SUBMODULES[name])
     else:
         raise AttributeError(f"module 'hddbench' has no attribute {name!r}")
     globals()[name] = value

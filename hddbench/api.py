@@ -2,8 +2,9 @@
 
 The CLI's ``simulate`` and ``design`` commands call these same functions, so a notebook, an
 optimisation loop and ``hddbench simulate`` give bit-identical metrics for the same config and
-seed.  The one path underneath is :func:`hddbench.run.run_experiment` (design, close the loops,
-simulate, evaluate) and :func:`hddbench.run.write_run` (the run folder, written atomically).
+seed.  The one path underneath is :func:`hddbench.problems.nss_tf.run.run_experiment` (design,
+close the loops, simulate, evaluate) and :func:`hddbench.problems.nss_tf.run.write_run` (the run
+folder, written atomically).
 """
 
 from __future__ import annotations
@@ -20,9 +21,9 @@ from .errors import ConfigError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import ControllerSpec, RunConfig
-    from .controllers.base import Controller
-    from .plants import PlantSet
-    from .run import RunOutput
+    from .core.controller import Controller
+    from .problems.nss_common.plants import PlantSet
+    from .problems.nss_tf.run import RunOutput
 
 __all__ = [
     "Run",
@@ -76,7 +77,7 @@ def load_plant_set(name: str) -> PlantSet:
     >>> len(ps), round(ps.timing.sample_time * 1e6, 3)
     (30, 37.879)
     """
-    from .plants import load_plant_set as _load
+    from .problems.nss_common.plants import load_plant_set as _load
 
     return _load(name)
 
@@ -277,14 +278,14 @@ class Run:
 
         ``pes_time``, ``pes_psd``, ``histograms``, ``bode_open_loop``, ``sensitivity``,
         ``cases`` and, where they apply, ``hold_function`` and ``generalized_hold``; one
-        function each in :mod:`hddbench.figures`.
+        function each in :mod:`hddbench.problems.nss_tf.figures`.
 
         Raises
         ------
         ConfigError
             The run was evaluated with ``analyse=False``.
         """
-        from .figures import all_figures
+        from .problems.nss_tf.figures import all_figures
 
         return all_figures(self)
 
@@ -314,7 +315,7 @@ class Run:
         ConfigError
             ``report=True`` for a run without its loop analysis.
         """
-        from .run import write_run
+        from .problems.nss_tf.run import write_run
 
         have = self._output.analysis is not None
         if report and not have:
@@ -327,7 +328,7 @@ class Run:
         out = self._output
 
         def writer(tmp: Path) -> None:
-            from .report import write_report
+            from .problems.nss_tf.report import write_report
 
             write_report(tmp, out)
 
@@ -408,7 +409,7 @@ def run_config(
     keep, keep_control : str, bool
         Signals kept (float32) for the run folder: ``"nominal"``, ``"first-seed"`` (default)
         or ``"all-seeds"`` PES rows, and the control input too
-        (:func:`hddbench.run.run_experiment`).
+        (:func:`hddbench.problems.nss_tf.run.run_experiment`).
     max_memory : int or str, optional
         Refuse the run when its estimated peak memory exceeds this (bytes or ``"8GiB"``;
         default half the machine's RAM), before any work.
@@ -419,7 +420,7 @@ def run_config(
     """
     from threadpoolctl import threadpool_limits
 
-    from .run import run_experiment
+    from .problems.nss_tf.run import run_experiment
 
     # One BLAS thread, as the CLI runs: the loop's matrices are small, and the same setting
     # for every caller keeps API and CLI results bit-identical.
@@ -547,7 +548,7 @@ def predict(
 
     Returns
     -------
-    hddbench.predict.Prediction
+    hddbench.problems.nss_tf.predict.Prediction
         ``metrics`` in the layout of a run's ``metrics.json`` (NRPE 3sigma, RPEpp, PES 3sigma,
         position 3sigma [%TP]), ``cases``, ``elapsed_s``.
 
@@ -558,7 +559,7 @@ def predict(
     >>> 7.5 < p.metrics["cases"][0]["nrpe_3sigma"] < 8.7
     True
     """
-    from .predict import predict_experiment
+    from .problems.nss_tf.predict import predict_experiment
 
     cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
     return predict_experiment(cfg, phases=phases)
@@ -717,7 +718,7 @@ def design_with_plants(
     -------
     (Controller, PlantSet)
     """
-    from .run import design_controller
+    from .problems.nss_tf.run import design_controller
 
     spec, plants = design_inputs(controller_config, plant)
     return design_controller(spec, plants), plants
@@ -816,8 +817,8 @@ def save_design(
     dict
         The ``design.json`` record.
     """
+    from .problems.nss_tf.run import write_design
     from .results import atomic_directory
-    from .run import write_design
 
     with atomic_directory(Path(folder), force, kind="design") as tmp:
         rec = write_design(tmp, controller, plants)

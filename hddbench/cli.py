@@ -91,7 +91,7 @@ def list_cmd() -> None:
     """List plant sets, disturbance sets and controller kinds."""
     from .config import BUILTIN_DISTURBANCES
     from .controllers.kinds import controller_kind_names
-    from .plants import load_plant_set, plant_set_names
+    from .problems.nss_common.plants import load_plant_set, plant_set_names
 
     t = Table(title="plant sets")
     t.add_column("name")
@@ -136,8 +136,8 @@ def simulate(
     """
     from .config import is_seek_experiment
 
-    if is_seek_experiment(experiment):  # task: seek (hddbench.seek)
-        from .seek.command import simulate_seek_command
+    if is_seek_experiment(experiment):  # task: seek (hddbench.problems.nss_seek)
+        from .problems.nss_seek.command import simulate_seek_command
 
         simulate_seek_command(experiment, out=out, revolutions=revolutions, seeds=seeds,
                               cases=cases, force=force, report=report, console=console,
@@ -187,7 +187,7 @@ def predict(
 ) -> None:
     """Expected NRPE 3σ, RPEpp, PES 3σ and position 3σ of every case, without simulating."""
     from .config import load_experiment
-    from .predict import PREDICTED_METRICS, predict_experiment
+    from .problems.nss_tf.predict import PREDICTED_METRICS, predict_experiment
 
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     if cases:
@@ -219,14 +219,14 @@ def design(
     from .config import is_seek_experiment
 
     if is_seek_experiment(config):  # task: seek: its feedforward inputs and feedback
-        from .seek.command import design_seek_command
+        from .problems.nss_seek.command import design_seek_command
 
         design_seek_command(config, out=out, force=force, console=console,
                             err_console=err_console)
         return
     from . import api
     from .output_folders import default_folder, reserve
-    from .run import design_controller
+    from .problems.nss_tf.run import design_controller
 
     spec, plants = api.design_inputs(config)
     out_dir = out or default_folder(spec.config.name, "design-", source=str(config), key="name")
@@ -336,7 +336,7 @@ def baseline(
     force: bool = _BASELINE_FORCE,
 ) -> None:
     """Freeze a run's figures (per case, mean, worst) and config hash as a baseline file."""
-    from .regress import DEFAULT_BASELINES, snapshot, write_baseline
+    from .tasks.regress import DEFAULT_BASELINES, snapshot, write_baseline
 
     rec = snapshot(run_dir)
     path = to or DEFAULT_BASELINES / f"{rec['experiment']}.json"
@@ -363,10 +363,10 @@ def check(
 ) -> None:
     """Judge a run against its baseline: exit 0 within tolerance, 1 on regression, 2 unusable.
 
-    Lower is better for error figures, higher for margins (as hddbench.metrics declares).
+    Lower is better for error figures, higher for margins (as hddbench.core.metrics declares).
     """
     from .errors import ConfigError
-    from .regress import (
+    from .tasks.regress import (
         check_experiment,
         check_run,
         ci_experiments,
@@ -545,14 +545,14 @@ def sweep(
     """Robustness sweep: the experiment's controller on every perturbed plant of --perturb."""
     from .config import is_seek_experiment
 
-    if is_seek_experiment(experiment):  # task: seek (hddbench.seek.sweep)
-        from .seek.command import sweep_seek_command
+    if is_seek_experiment(experiment):  # task: seek (hddbench.problems.nss_seek.sweep)
+        from .problems.nss_seek.command import sweep_seek_command
 
         sweep_seek_command(experiment, perturb, out=out, executor=executor, resume=resume,
                            chunk_size=chunk_size, force=force, plots=plots,
                            revolutions=revolutions, seeds=seeds, console=console)
         return
-    from .sweep.command import run_sweep_command
+    from .tasks.sweep.command import run_sweep_command
 
     run_sweep_command(
         experiment,
@@ -595,7 +595,7 @@ def tune(
     report: bool = typer.Option(True, "--report/--no-report", help="the verified run's report"),
 ) -> None:
     """Tune numeric controller keys on the predictor under constraints; verify by simulation."""
-    from .tune.command import run_tune_command
+    from .tasks.tune.command import run_tune_command
 
     run_tune_command(experiment, vary, objective, constraint, budget=budget, seed=seed,
                      revolutions=revolutions, seeds=seeds,
@@ -609,14 +609,14 @@ def report(
     run_dir: Path = typer.Argument(..., help="run folder written by `hddbench simulate`"),
 ) -> None:
     """Rebuild a run's figures and report.md from its stored files (atomically)."""
-    from .seek.report import is_seek_run
+    from .problems.nss_seek.report import is_seek_run
 
     if is_seek_run(run_dir):
-        from .seek.report import rebuild_seek_report
+        from .problems.nss_seek.report import rebuild_seek_report
 
         console.print(f"wrote {rebuild_seek_report(run_dir)}")
         return
-    from .report import rebuild_report
+    from .problems.nss_tf.report import rebuild_report
 
     console.print(f"wrote {rebuild_report(run_dir)}")
 
@@ -629,14 +629,14 @@ def compare(
     force: bool = typer.Option(False, "--force", help="replace an existing output folder"),
 ) -> None:
     """One table (compare.md, compare.csv) and overlay plots for several runs."""
-    from .seek.report import is_seek_run
+    from .problems.nss_seek.report import is_seek_run
 
     if run_dirs and is_seek_run(run_dirs[0]):
-        from .seek.report import compare_seek_runs
+        from .problems.nss_seek.report import compare_seek_runs
 
         console.print(f"wrote {compare_seek_runs(run_dirs, out, force)}")
         return
-    from .report import compare_runs
+    from .problems.nss_tf.report import compare_runs
 
     console.print(f"wrote {compare_runs(run_dirs, out, force)}")
 

@@ -33,9 +33,9 @@ from pydantic import (
     model_validator,
 )
 
-from .disturbances import DisturbanceSpec, SourceSettings
 from .errors import ConfigError
-from .plants import PlantSet, load_plant_set
+from .problems.nss_common.disturbances import DisturbanceSpec, SourceSettings
+from .problems.nss_common.plants import PlantSet, load_plant_set
 from .registry import unknown_name_message
 
 __all__ = [
@@ -444,7 +444,8 @@ class OnPlantSet:
 
 @dataclass(frozen=True)
 class RunConfig(OnPlantSet):
-    """A fully resolved experiment: what :func:`hddbench.run.run_experiment` needs."""
+    """A fully resolved experiment: what
+    :func:`hddbench.problems.nss_tf.run.run_experiment` needs."""
 
     name: str
     description: str
@@ -584,15 +585,17 @@ def load_experiment(path: Path) -> RunConfig:
 
 
 def is_seek_experiment(path: Path) -> bool:
-    """True when the YAML at ``path`` declares ``task: seek`` (:mod:`hddbench.seek`)."""
+    """True when the YAML at ``path`` declares ``task: seek``
+    (:mod:`hddbench.problems.nss_seek`)."""
     return load_yaml(Path(path)).get("task") == "seek"
 
 
 def load_task_experiment(path: Path) -> Any:
     """An experiment of any task: a :class:`RunConfig` (track following) or, for ``task: seek``,
-    a :class:`hddbench.seek.config.SeekConfig`; both have ``name``, ``source`` and ``hash``."""
+    a :class:`hddbench.problems.nss_seek.config.SeekConfig`; both have ``name``, ``source`` and
+    ``hash``."""
     if is_seek_experiment(path):
-        from .seek.config import load_seek_experiment
+        from .problems.nss_seek.config import load_seek_experiment
 
         return load_seek_experiment(Path(path))
     return load_experiment(path)

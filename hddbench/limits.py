@@ -7,7 +7,8 @@ default half of the machine's RAM)::
     this run needs about 13.2 GiB (30 cases x 2 seeds x 20000 revolutions, loop order 24,
     8 intersample points, PES of every case and seed kept); the limit is 11.7 GiB; ...
 
-The estimate follows the streamed evaluation of :mod:`hddbench.streaming`: the kept signals
+The estimate follows the streamed evaluation of :mod:`hddbench.problems.nss_tf.streaming`: the kept
+signals
 (float32), the disturbance sequences of one group of seeds, the simulation of one group of
 cases (float64 PES and the engine's working arrays) and the closed loops.  The groups are fixed
 by the problem's size only (:func:`stream_plan`), never by the limit or the machine, so a
@@ -67,7 +68,7 @@ SEED_GROUP_SAMPLES = 2**21
 CASE_GROUP_BYTES = 256 * MiB
 #: Interpreter, numpy, scipy and the rest of the process before any array [bytes].
 BASE_BYTES = 160 * MiB
-#: The blocked engine's block length L and time chunk [periods] (hddbench.simulate defaults).
+#: The blocked engine's block length L and time chunk [periods] (hddbench.core.simulate defaults).
 _BLOCK, _CHUNK = 24, 4096
 
 #: Largest stage-2 rate multiple m (Ts/m): every sub-period is a hold segment of the loop.

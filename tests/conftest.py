@@ -15,7 +15,7 @@ CONFIGS = REPO / "configs"
 
 @pytest.fixture(scope="session")
 def nss_v1():
-    from hddbench.plants import load_plant_set
+    from hddbench.problems.nss_common.plants import load_plant_set
 
     return load_plant_set("nss-v1")
 

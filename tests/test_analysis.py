@@ -19,7 +19,8 @@ import pytest
 from scipy.linalg import expm
 from scipy.signal import cont2discrete, freqz
 
-from hddbench.analysis import (
+from hddbench.controllers.baseline import NSS_DEMO_PID_DEN, NSS_DEMO_PID_NUM
+from hddbench.core.analysis import (
     ANALYSIS_METRICS,
     RunAnalysis,
     analyse_case,
@@ -30,12 +31,16 @@ from hddbench.analysis import (
     stability_margins,
     welch_psd,
 )
-from hddbench.controllers.base import Controller, HoldSchedule
-from hddbench.controllers.baseline import NSS_DEMO_PID_DEN, NSS_DEMO_PID_NUM
-from hddbench.disturbances import NSS_FLUTTER_MODES, DisturbanceSpec, SourceSettings, generate
-from hddbench.loop import close_loop
-from hddbench.plants import load_plant_set
-from hddbench.simulate import simulate_loops
+from hddbench.core.controller import Controller, HoldSchedule
+from hddbench.core.loop import close_loop
+from hddbench.core.simulate import simulate_loops
+from hddbench.problems.nss_common.disturbances import (
+    NSS_FLUTTER_MODES,
+    DisturbanceSpec,
+    SourceSettings,
+    generate,
+)
+from hddbench.problems.nss_common.plants import load_plant_set
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
@@ -307,7 +312,7 @@ def _config(cases: str, sources=("torque", "sensor", "flutter", "rro"), revoluti
 
 
 def test_per_source_spectra_are_the_nominal_case_with_that_source_alone():
-    from hddbench.run import run_experiment
+    from hddbench.problems.nss_tf.run import run_experiment
 
     out = run_experiment(_config("1,0,2", sources=("flutter",)), keep_control=False)
     an = out.analysis
@@ -319,7 +324,7 @@ def test_per_source_spectra_are_the_nominal_case_with_that_source_alone():
 
 
 def test_run_analysis_metrics_and_roundtrip(tmp_path):
-    from hddbench.run import run_experiment
+    from hddbench.problems.nss_tf.run import run_experiment
 
     out = run_experiment(_config("0,1,2"), keep_control=False)
     an, metrics = out.analysis, out.metrics
@@ -353,7 +358,7 @@ def test_run_analysis_metrics_and_roundtrip(tmp_path):
 
 def test_unstable_case_gets_no_loop_figures(nss_v1):
     """PID without the notch stage: stable on Pn, unstable on the resonant model."""
-    from hddbench.run import run_experiment
+    from hddbench.problems.nss_tf.run import run_experiment
 
     Ts = nss_v1.timing.sample_time
     plants = dataclasses.replace(nss_v1, plants=(nss_v1.nominal, nss_v1[0]))

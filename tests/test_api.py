@@ -323,7 +323,7 @@ def test_import_is_lazy():
     assert set(hddbench.__all__) <= set(dir(hddbench))
     for name in hddbench.__all__:
         assert getattr(hddbench, name) is not None
-    assert callable(hddbench.run) and hddbench.run.run_experiment  # module and function
+    assert callable(hddbench.run) and callable(hddbench.predict)  # plain functions
 
 
 # ------------------------------------------------------------------------------ figures
@@ -334,7 +334,7 @@ def test_figures_are_the_report_figures(tmp_path):
     import matplotlib.pyplot as plt
     from matplotlib.figure import Figure
 
-    from hddbench import figures
+    from hddbench.problems.nss_tf import figures
 
     r = hddbench.run(DEMO, revolutions=REVS, cases=CASES)
     r.save(tmp_path / "run")
@@ -367,9 +367,9 @@ def test_figures_are_the_report_figures(tmp_path):
 # ------------------------------------------------------------------------------ caching
 def test_caches_never_change_a_figure():
     """Cold caches, warm caches and a cleared cache give == metrics; cached arrays are frozen."""
-    from hddbench import cache
-    from hddbench.disturbances import DisturbanceSpec, generate
-    from hddbench.lifting import discretise_period
+    from hddbench.core import memo as cache
+    from hddbench.core.lifting import discretise_period
+    from hddbench.problems.nss_common.disturbances import DisturbanceSpec, generate
 
     ctrl = series((PID_TF["num"], PID_TF["den"]), benchmark_notches())
     cache.clear_caches()

@@ -97,8 +97,8 @@ def test_existing_folder_is_not_overwritten(demo_run):
 
 
 def test_replayed_sequences_reproduce_the_generated_run(demo_run, tmp_path):
-    from hddbench.disturbances import DisturbanceSpec, generate
-    from hddbench.plants import NSS_TIMING
+    from hddbench.problems.nss_common.disturbances import DisturbanceSpec, generate
+    from hddbench.problems.nss_common.plants import NSS_TIMING
 
     d = generate(DisturbanceSpec(), NSS_TIMING, 30 * 220, [0])
     np.savez(

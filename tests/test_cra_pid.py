@@ -19,7 +19,6 @@ from pydantic import ValidationError
 from scipy.signal import cont2discrete
 
 import hddbench.controllers.cra_pid as cra
-from hddbench.controllers.base import tf_to_ss
 from hddbench.controllers.baseline import benchmark_notch_stage
 from hddbench.controllers.cra_pid import (
     CraPidConfig,
@@ -36,8 +35,9 @@ from hddbench.controllers.cra_pid import (
     time_constant,
     tustin,
 )
+from hddbench.core.controller import tf_to_ss
 from hddbench.errors import ConfigError, DesignError
-from hddbench.plants import NSS_TIMING, Plant, PlantSet, load_plant_set
+from hddbench.problems.nss_common.plants import NSS_TIMING, Plant, PlantSet, load_plant_set
 
 TAU = 0.0016
 ALPHA = [1.2, 6.0, 6.0]

@@ -10,8 +10,10 @@ import pytest
 from scipy.linalg import solve_discrete_lyapunov
 from scipy.signal import cont2discrete, lfilter
 
-from hddbench import flutter_coefficients, lfilter_kernel
-from hddbench.disturbances import (
+from hddbench.core import lfilter_kernel
+from hddbench.errors import SimulationError
+from hddbench.problems.nss_common import flutter_coefficients
+from hddbench.problems.nss_common.disturbances import (
     NSS_FLUTTER_MODES,
     DisturbanceSpec,
     FlutterMode,
@@ -21,8 +23,7 @@ from hddbench.disturbances import (
     load_replay,
     rro_sequence,
 )
-from hddbench.errors import SimulationError
-from hddbench.plants import NSS_TIMING
+from hddbench.problems.nss_common.plants import NSS_TIMING
 
 N = 220 * 200
 
@@ -98,8 +99,8 @@ def test_replay_roundtrip_and_length_check(seqs, tmp_path):
 
 # --------------------------------------------------------------------------- flutter bits
 # The flutter sequences are scipy.signal's own (cont2discrete, lfilter) without importing it on
-# a run: tabulated coefficients (hddbench/flutter_coefficients.py) and lfilter's compiled kernel
-# (hddbench/lfilter_kernel.py).  Both must give scipy's bits exactly.
+# a run: tabulated coefficients (hddbench/problems/nss_common/flutter_coefficients.py) and
+# lfilter's compiled kernel (hddbench/core/lfilter_kernel.py).  Both must give scipy's bits exactly.
 
 
 def test_flutter_table_holds_cont2discrete_bits_of_every_standard_mode():
@@ -114,7 +115,8 @@ def test_flutter_table_holds_cont2discrete_bits_of_every_standard_mode():
         b, a = flutter_coefficients.zoh_filter(f_hz, zeta, amp, ts)
         assert b.tobytes() == np.ravel(numd).tobytes(), (f_hz, ts)
         assert a.tobytes() == np.asarray(dend, float).tobytes(), (f_hz, ts)
-    # regenerated, the file would be the same: `python -m hddbench.flutter_coefficients`
+    # regenerated, the file would be the same: `python -m
+    # hddbench.problems.nss_common.flutter_coefficients`
 
 
 def test_a_mode_outside_the_table_is_computed():
@@ -185,7 +187,7 @@ def test_kernel_loaded_before_scipy_signal_coexists_with_it():
     """A process that filters first and imports scipy.signal later (a run, then its report)."""
     code = (
         "import sys, numpy as np\n"
-        "from hddbench.lfilter_kernel import lfilter\n"
+        "from hddbench.core.lfilter_kernel import lfilter\n"
         "x = np.random.default_rng(1).standard_normal(5000)\n"
         "y = lfilter([0.0, 0.2, 0.1], [1.0, -1.5, 0.7], x)\n"
         "assert 'scipy.signal' not in sys.modules\n"

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-MODULES = ["hddbench.api", "hddbench.controllers.interop", "hddbench.controllers.base"]
+MODULES = ["hddbench.api", "hddbench.controllers.interop", "hddbench.core.controller"]
 
 
 @pytest.mark.parametrize("name", MODULES)
@@ -22,8 +22,9 @@ def test_docstring_examples(name, monkeypatch):
 
 def test_every_public_name_has_a_numpydoc_docstring():
     import hddbench
-    from hddbench import api, figures
+    from hddbench import api
     from hddbench.controllers import interop
+    from hddbench.problems.nss_tf import figures
 
     names = [getattr(hddbench, n) for n in hddbench.__all__ if n != "__version__"]
     names += [getattr(m, n) for m in (api, figures, interop) for n in m.__all__]

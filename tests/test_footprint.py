@@ -63,7 +63,7 @@ def test_format_bytes():
 
 def test_memory_estimate_refuses_before_any_work(monkeypatch):
     """A tiny limit is refused before the controller is designed or anything simulated."""
-    import hddbench.run as run
+    import hddbench.problems.nss_tf.run as run
 
     def no_design(*args, **kwargs):
         raise AssertionError("designed although the run was refused")
@@ -98,7 +98,7 @@ def test_sweep_refuses_with_the_estimate(tmp_path):
 
 def test_plan_depends_on_size_only_and_keeps_small_runs_in_one_batch():
     """The demo and the CI runs simulate every case and seed in one batch (their old bits)."""
-    from hddbench.run import run_size
+    from hddbench.problems.nss_tf.run import run_size
 
     for path in (DEMO, CI_DEMO):
         cfg = load_experiment(path)
@@ -110,7 +110,7 @@ def test_plan_depends_on_size_only_and_keeps_small_runs_in_one_batch():
 
 
 def test_memory_grows_with_cases_seeds_only_through_kept_signals():
-    from hddbench.run import run_size
+    from hddbench.problems.nss_tf.run import run_size
 
     cfg = load_experiment(DEMO)
     one = estimate_run_memory(run_size(cfg.with_simulation(seeds=10)))
@@ -129,7 +129,7 @@ def test_estimate_is_within_a_factor_of_the_measured_peak(tmp_path):
         from pathlib import Path
         from hddbench.config import load_experiment
         from hddbench.limits import estimate_run_memory
-        from hddbench.run import run_experiment, run_size, write_run
+        from hddbench.problems.nss_tf.run import run_experiment, run_size, write_run
         cfg = load_experiment(Path({str(DEMO)!r})).with_simulation(revolutions=3000, seeds=3)
         est = estimate_run_memory(run_size(cfg)).total
         out = run_experiment(cfg)
@@ -151,7 +151,7 @@ def test_sweep_estimate_is_within_a_factor_of_the_measured_peak(tmp_path):
     import dataclasses
 
     from hddbench.limits import estimate_sweep_memory
-    from hddbench.run import run_size
+    from hddbench.problems.nss_tf.run import run_size
 
     cfg = load_experiment(CI_DEMO).with_simulation(revolutions=800, seeds=6)
     size = dataclasses.replace(run_size(cfg, keep="nominal", analyse=False), cases=24)
@@ -174,9 +174,9 @@ def test_sweep_estimate_is_within_a_factor_of_the_measured_peak(tmp_path):
 # --------------------------------------------------------------------------- streaming
 def _batch_reference(cfg, loops, start):
     """The evaluation before streaming: every case and seed in one batch."""
-    from hddbench.metrics import pes_metrics
-    from hddbench.run import disturbance_sequences
-    from hddbench.simulate import simulate_loops
+    from hddbench.core.metrics import pes_metrics
+    from hddbench.core.simulate import simulate_loops
+    from hddbench.problems.nss_tf.run import disturbance_sequences
 
     t = cfg.plants.timing
     w = disturbance_sequences(cfg, cfg.simulation.revolutions * t.sectors).loop_inputs()
@@ -187,10 +187,10 @@ def _batch_reference(cfg, loops, start):
 
 @pytest.mark.parametrize("case_group", [1, 7, 30])
 def test_streamed_figures_equal_one_batch(case_group, demo_controller):
-    from hddbench.loop import close_loop
-    from hddbench.metrics import evaluation_start
-    from hddbench.run import disturbance_sequences
-    from hddbench.streaming import evaluate_stream
+    from hddbench.core.loop import close_loop
+    from hddbench.core.metrics import evaluation_start
+    from hddbench.problems.nss_tf.run import disturbance_sequences
+    from hddbench.problems.nss_tf.streaming import evaluate_stream
 
     cfg = load_experiment(CI_DEMO).with_simulation(revolutions=20, seeds=3)
     t = cfg.plants.timing
@@ -210,11 +210,11 @@ def test_streamed_figures_equal_one_batch(case_group, demo_controller):
 
 def test_seed_groups_equal_seeds_simulated_alone(demo_controller):
     """A seed group's bits are those of its seeds in one batch (here: one seed at a time)."""
-    from hddbench.loop import close_loop
-    from hddbench.metrics import evaluation_start, pes_metrics
-    from hddbench.run import disturbance_sequences
-    from hddbench.simulate import simulate_loops
-    from hddbench.streaming import evaluate_stream
+    from hddbench.core.loop import close_loop
+    from hddbench.core.metrics import evaluation_start, pes_metrics
+    from hddbench.core.simulate import simulate_loops
+    from hddbench.problems.nss_tf.run import disturbance_sequences
+    from hddbench.problems.nss_tf.streaming import evaluate_stream
 
     cfg = load_experiment(CI_DEMO).with_simulation(revolutions=12, seeds=2)
     cfg = cfg.with_cases("0-4")
@@ -235,12 +235,12 @@ def test_seed_groups_equal_seeds_simulated_alone(demo_controller):
 
 def test_streamed_spectra_equal_the_batch_analysis(demo_controller):
     """The PSDs reduced group by group are the analysis of the whole PES array."""
-    from hddbench.analysis import analyse_run
-    from hddbench.loop import close_loop
-    from hddbench.metrics import evaluation_start
-    from hddbench.plants import nominal_index
-    from hddbench.run import disturbance_sequences
-    from hddbench.streaming import evaluate_stream
+    from hddbench.core.analysis import analyse_run
+    from hddbench.core.loop import close_loop
+    from hddbench.core.metrics import evaluation_start
+    from hddbench.problems.nss_common.plants import nominal_index
+    from hddbench.problems.nss_tf.run import disturbance_sequences
+    from hddbench.problems.nss_tf.streaming import evaluate_stream
 
     cfg = load_experiment(CI_DEMO).with_simulation(revolutions=80, seeds=2).with_cases("0-5")
     t = cfg.plants.timing
@@ -341,7 +341,7 @@ def _modules_after(code: str) -> set[str]:
 
 def test_cli_import_is_light():
     mods = _modules_after("import hddbench.cli")
-    for heavy in ("scipy.signal", "control", "matplotlib", "hddbench.analysis", "pydantic",
+    for heavy in ("scipy.signal", "control", "matplotlib", "hddbench.core.analysis", "pydantic",
                   "scipy.optimize"):
         assert heavy not in mods, heavy
 
@@ -354,9 +354,10 @@ def test_no_report_run_imports_no_analysis_nor_plotting(tmp_path):
     mods = _modules_after(code)
     assert (out / "metrics.json").exists()
     # scipy.signal neither: the flutter filters are tabulated and run through lfilter's own
-    # compiled kernel (hddbench/flutter_coefficients.py, hddbench/lfilter_kernel.py)
-    for heavy in ("scipy.signal", "control", "matplotlib", "hddbench.analysis",
-                  "hddbench.report", "hddbench.plots"):
+    # compiled kernel (hddbench/problems/nss_common/flutter_coefficients.py,
+    # hddbench/core/lfilter_kernel.py)
+    for heavy in ("scipy.signal", "control", "matplotlib", "hddbench.core.analysis",
+                  "hddbench.problems.nss_tf.report", "hddbench.core.plots"):
         assert heavy not in mods, heavy
 
 
@@ -392,7 +393,7 @@ def test_problem_size_refused_at_load_with_limit_and_why(tmp_path, controller, k
 
 
 def test_problem_size_backstops_for_python_callers():
-    from hddbench.controllers.base import Controller, HoldSchedule
+    from hddbench.core.controller import Controller, HoldSchedule
 
     with pytest.raises(ConfigError, match="rate_multiple 100000 is above the limit"):
         Controller.single_rate([[0.5]], [1.0], [1.0], [0.0], 1e-4).followed_by(

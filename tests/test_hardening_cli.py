@@ -47,12 +47,12 @@ def test_user_text_is_printed_literally_no_emoji_no_markup(tmp_path):
 
 
 def test_an_unexpected_error_is_exit_3_with_the_saved_traceback(tmp_path, monkeypatch):
-    import hddbench.run
+    import hddbench.problems.nss_tf.run
 
     def broken(*_a, **_k):
         raise ZeroDivisionError("float division by zero")
 
-    monkeypatch.setattr(hddbench.run, "run_experiment", broken)
+    monkeypatch.setattr(hddbench.problems.nss_tf.run, "run_experiment", broken)
     out = tmp_path / "run"
     text = _one_line(runner.invoke(app, ["simulate", str(DEMO), "--out", str(out)]), 3)
     assert text.startswith("internal error: ZeroDivisionError: float division by zero")
@@ -67,12 +67,12 @@ def test_an_unexpected_error_is_exit_3_with_the_saved_traceback(tmp_path, monkey
 
 
 def test_memory_error_is_a_clean_user_error(tmp_path, monkeypatch):
-    import hddbench.run
+    import hddbench.problems.nss_tf.run
 
     def too_big(*_a, **_k):
         raise MemoryError
 
-    monkeypatch.setattr(hddbench.run, "run_experiment", too_big)
+    monkeypatch.setattr(hddbench.problems.nss_tf.run, "run_experiment", too_big)
     text = _one_line(runner.invoke(app, ["simulate", str(DEMO), "--out", str(tmp_path / "r")]), 2)
     assert "not enough memory" in text
 
@@ -94,7 +94,7 @@ def test_check_all_reports_an_unusable_experiment_and_goes_on(tmp_path):
 
 
 def test_check_all_goes_on_after_an_internal_error_and_exits_3(tmp_path, monkeypatch):
-    import hddbench.run
+    import hddbench.problems.nss_tf.run
 
     ci = tmp_path / "ci"
     ci.mkdir()
@@ -103,14 +103,14 @@ def test_check_all_goes_on_after_an_internal_error_and_exits_3(tmp_path, monkeyp
         (ci / f"{name}.yaml").write_text(
             f"name: {name}\nplant: {{set: nss-v1, cases: [0]}}\ncontroller: ../ctrl.yaml\n"
             "simulation: {revolutions: 30}\n")
-    real = hddbench.run.run_experiment
+    real = hddbench.problems.nss_tf.run.run_experiment
 
     def first_one_breaks(cfg, *a, **k):
         if cfg.name == "a":
             raise IndexError("boom")
         return real(cfg, *a, **k)
 
-    monkeypatch.setattr(hddbench.run, "run_experiment", first_one_breaks)
+    monkeypatch.setattr(hddbench.problems.nss_tf.run, "run_experiment", first_one_breaks)
     res = runner.invoke(app, ["check", "--all", str(ci), "--baselines", str(tmp_path / "bl"),
                               "--update"])
     assert res.exit_code == 3, res.output

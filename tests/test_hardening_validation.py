@@ -356,9 +356,9 @@ def test_report_errors_name_the_users_folder(run_dir, tmp_path):
 def test_a_tampered_resume_chunk_is_recomputed_not_used(tmp_path, caplog):
     from hddbench.config import load_experiment
     from hddbench.errors import SimulationError
-    from hddbench.sweep import parse_perturb, plan_sweep, run_sweep
-    from hddbench.sweep.executors import LocalExecutor
-    from hddbench.sweep.store import partial_root
+    from hddbench.tasks.sweep import parse_perturb, plan_sweep, run_sweep
+    from hddbench.tasks.sweep.executors import LocalExecutor
+    from hddbench.tasks.sweep.store import partial_root
 
     cfg = load_experiment(CONFIGS / "experiments" / "nss-v1-demo.yaml").with_simulation(
         revolutions=30)
@@ -397,7 +397,7 @@ def test_a_tampered_resume_chunk_is_recomputed_not_used(tmp_path, caplog):
 ])
 def test_a_seek_feedforward_npz_table_is_checked_from_its_headers(tmp_path, bad, fragment):
     from hddbench.errors import ConfigError
-    from hddbench.seek.feedforward import read_table
+    from hddbench.problems.nss_seek.feedforward import read_table
 
     path = tmp_path / "ff.npz"
     np.savez(path, **bad())

@@ -22,11 +22,11 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from hddbench.analysis import path_only
 from hddbench.cli import app
 from hddbench.config import load_controller_file, load_experiment
-from hddbench.loop import close_loop
-from hddbench.plants import Plant, load_plant_set
+from hddbench.core.analysis import path_only
+from hddbench.core.loop import close_loop
+from hddbench.core.simulate import simulate_loops
 from hddbench.problems.ieej_ds.disturbances import (
     IeejDisturbanceConfig,
     fan_filters,
@@ -38,11 +38,11 @@ from hddbench.problems.ieej_ds.disturbances import (
 from hddbench.problems.ieej_ds.evaluation import evaluation_window
 from hddbench.problems.ieej_ds.reference import section6_loop
 from hddbench.problems.ieej_ds.run import ieej_loops, run_ieej
-from hddbench.run import design_controller
-from hddbench.simulate import simulate_loops
+from hddbench.problems.nss_common.plants import Plant, load_plant_set
+from hddbench.problems.nss_tf.run import design_controller
 
 REPO = Path(__file__).resolve().parents[1]
-DATA = REPO / "hddbench" / "data" / "ieej_ds"
+DATA = REPO / "hddbench" / "problems" / "ieej_ds" / "data"
 EXAMPLE = REPO / "configs" / "experiments" / "ieej-ds-example.yaml"
 CONTROLLER = REPO / "configs" / "controllers" / "ieej-ds-example.yaml"
 SOURCE_3SIGMA = (13.51, 13.17, 14.08, 13.17, 12.80, 13.66, 13.88, 13.58, 14.55)

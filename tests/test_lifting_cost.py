@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from hddbench.lifting import (
+from hddbench.core.lifting import (
     SampledDataPlant,
     hold_selection,
     lift_sampled_data,

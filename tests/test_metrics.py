@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hddbench.metrics import evaluation_start, pes_metrics, position_3sigma, summarise
+from hddbench.core.metrics import evaluation_start, pes_metrics, position_3sigma, summarise
 
 
 def _reference(pes_track, sectors, start):

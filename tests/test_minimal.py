@@ -14,7 +14,7 @@ from hddbench.controllers.sdhinf.synthesis import (
     discrete_hinf_norm,
     synthesise,
 )
-from hddbench.plants import load_plant_set
+from hddbench.problems.nss_common.plants import load_plant_set
 
 
 def _response(A, B, C, D, z):

@@ -17,13 +17,13 @@ import pytest
 from scipy.linalg import block_diag
 from scipy.signal import cont2discrete
 
-from hddbench.analysis import loop_transfer
-from hddbench.controllers.base import Controller, HoldSchedule
-from hddbench.disturbances import DisturbanceSpec, generate
+from hddbench.core.analysis import loop_transfer
+from hddbench.core.controller import Controller, HoldSchedule
+from hddbench.core.loop import close_loop
+from hddbench.core.simulate import simulate_loops
 from hddbench.errors import ConfigError
-from hddbench.loop import close_loop
-from hddbench.plants import Plant
-from hddbench.simulate import simulate_loops
+from hddbench.problems.nss_common.disturbances import DisturbanceSpec, generate
+from hddbench.problems.nss_common.plants import Plant
 
 N_PERIODS = 400
 PZT_HZ, PZT_ZETA = 21000.0, 0.05

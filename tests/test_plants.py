@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hddbench.errors import ConfigError
-from hddbench.plants import (
+from hddbench.problems.nss_common.plants import (
     NSS_V1_FN_ROWS,
     NSS_V1_GAIN_ROWS,
     NSS_V1_MODES,

@@ -1,4 +1,5 @@
-"""The analytic predictor (hddbench.predict) against simulations and independent solvers."""
+"""The analytic predictor (hddbench.problems.nss_tf.predict) against simulations and
+independent solvers."""
 
 from __future__ import annotations
 
@@ -9,14 +10,19 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from hddbench import predict as pr
 from hddbench.config import load_experiment
-from hddbench.disturbances import DisturbanceSpec, SourceSettings, flutter_filter, generate
+from hddbench.core.loop import close_loop
+from hddbench.core.metrics import evaluation_start, pes_metrics, position_3sigma
+from hddbench.core.simulate import simulate_loops
 from hddbench.errors import ConfigError
-from hddbench.loop import close_loop
-from hddbench.metrics import evaluation_start, pes_metrics, position_3sigma
-from hddbench.run import design_controller, run_experiment
-from hddbench.simulate import simulate_loops
+from hddbench.problems.nss_common.disturbances import (
+    DisturbanceSpec,
+    SourceSettings,
+    flutter_filter,
+    generate,
+)
+from hddbench.problems.nss_tf import predict as pr
+from hddbench.problems.nss_tf.run import design_controller, run_experiment
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 EXPERIMENTS = CONFIGS / "experiments"

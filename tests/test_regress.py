@@ -31,8 +31,10 @@ from hddbench.config import (
     load_experiment,
     load_task_experiment,
 )
-from hddbench.metrics import METRICS, MetricInfo
-from hddbench.regress import (
+from hddbench.core.metrics import METRICS, MetricInfo
+from hddbench.problems.nss_tf.run import design_controller, run_experiment, write_run
+from hddbench.results import API_VERSION
+from hddbench.tasks.regress import (
     Tolerance,
     Tolerances,
     compare,
@@ -40,8 +42,6 @@ from hddbench.regress import (
     snapshot,
     write_baseline,
 )
-from hddbench.results import API_VERSION
-from hddbench.run import design_controller, run_experiment, write_run
 
 REPO = Path(__file__).resolve().parents[1]
 CI_DIR = REPO / "configs" / "experiments" / "ci"

@@ -12,9 +12,9 @@ import pytest
 from PIL import Image
 from typer.testing import CliRunner
 
-from hddbench import plots
 from hddbench.cli import app
-from hddbench.report import REPORT_FILES, rebuild_report
+from hddbench.core import plots
+from hddbench.problems.nss_tf.report import REPORT_FILES, rebuild_report
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 DEMO = CONFIGS / "experiments" / "nss-v1-demo.yaml"
@@ -159,7 +159,7 @@ def test_single_rate_report_without_hold_function(tmp_path, plant, stable):
 
 def test_segment_averages_of_a_cellwise_hold():
     """Heights of an implementation = mean of H(t) over each segment (cells may be split)."""
-    from hddbench.plots import segment_averages
+    from hddbench.core.plots import segment_averages
 
     H = np.arange(8.0)[:, None] * np.array([[1.0, -2.0]])  # 8 equal cells, 2 entries
     avg = segment_averages(H, np.array([0.25, 0.5, 0.25]))

@@ -23,9 +23,9 @@ from hddbench.controllers.sdhinf import (
 )
 from hddbench.controllers.sdhinf.cayley import cayley_gamma_opt, cayley_to_continuous
 from hddbench.controllers.sdhinf.synthesis import closed_loop, discrete_hinf_norm
+from hddbench.core.loop import close_loop
 from hddbench.errors import DesignError
-from hddbench.loop import close_loop
-from hddbench.plants import load_plant_set
+from hddbench.problems.nss_common.plants import load_plant_set
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "controllers"
 

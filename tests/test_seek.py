@@ -20,10 +20,13 @@ from threadpoolctl import threadpool_limits
 from typer.testing import CliRunner
 
 from hddbench.cli import app
-from hddbench.plants import NSS_TIMING, load_plant_set
+from hddbench.problems.nss_common.plants import NSS_TIMING, load_plant_set
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
-TABLE = Path(__file__).resolve().parents[1] / "hddbench" / "data" / "nss_seek_feedforward.csv"
+TABLE = (
+    Path(__file__).resolve().parents[1]
+    / "hddbench" / "problems" / "nss_seek" / "data" / "nss_seek_feedforward.csv"
+)
 runner = CliRunner()
 
 
@@ -122,8 +125,8 @@ def test_seek_plant_set():
 # ------------------------------------------------------------------------------- open loop
 @pytest.fixture(scope="module")
 def openloop_run():
-    from hddbench.seek.config import load_seek_experiment
-    from hddbench.seek.run import run_seek
+    from hddbench.problems.nss_seek.config import load_seek_experiment
+    from hddbench.problems.nss_seek.run import run_seek
 
     cfg = load_seek_experiment(CONFIGS / "experiments" / "seek-fsc-openloop.yaml")
     with threadpool_limits(1):
@@ -179,8 +182,8 @@ def test_feedforward_is_held_with_loop_gain_and_delay(openloop_run):
 
 # ------------------------------------------------------------------------------- evaluation
 def test_evseek_rules_last_index_and_not_settled():
-    from hddbench.seek.config import SeekSettings
-    from hddbench.seek.evaluate import evaluate_seek
+    from hddbench.problems.nss_seek.config import SeekSettings
+    from hddbench.problems.nss_seek.evaluate import evaluate_seek
 
     dt = 1e-5
     n = 400
@@ -201,7 +204,7 @@ def test_evseek_rules_last_index_and_not_settled():
 
 
 def test_residual_spectrum_is_evseek_fftgain():
-    from hddbench.seek.evaluate import residual_spectrum
+    from hddbench.problems.nss_seek.evaluate import residual_spectrum
 
     dt = 1e-6
     err = np.zeros(5000)
@@ -215,8 +218,8 @@ def test_residual_spectrum_is_evseek_fftgain():
 
 # ------------------------------------------------------------------------------- FSC
 def _fsc(**kw):
-    from hddbench.seek.config import FeedforwardSpec, FscFeedforward
-    from hddbench.seek.fsc import design_fsc
+    from hddbench.problems.nss_seek.config import FeedforwardSpec, FscFeedforward
+    from hddbench.problems.nss_seek.fsc import design_fsc
 
     cfg = FscFeedforward(kind="fsc", **kw)
     return design_fsc(FeedforwardSpec("fsc", cfg, None, "test.yaml", "feedforward"), NSS_TIMING,
@@ -239,7 +242,7 @@ def test_fsc_rate_reproduces_toolbox_u_fsc():
 
 @pytest.mark.parametrize("cost", ["energy", "rate", "shaped"])
 def test_fsc_is_rest_to_rest_on_the_design_model(cost):
-    from hddbench.seek.fsc import design_model_maps
+    from hddbench.problems.nss_seek.fsc import design_model_maps
 
     ff = _fsc(samples=20, cost=cost, frequencies_hz=[3000.0, 5000.0])
     nom = load_plant_set("nss-v2-seek-nominal").nominal
@@ -257,7 +260,7 @@ def test_fsc_is_rest_to_rest_on_the_design_model(cost):
 
 def test_fsc_energy_is_minimal_among_feasible_inputs():
     """Any feasible perturbation (null space of the constraint) raises the cost."""
-    from hddbench.seek.fsc import _impulse_matrix, design_model_maps
+    from hddbench.problems.nss_seek.fsc import _impulse_matrix, design_model_maps
 
     ff = _fsc(samples=12, cost="energy")
     nom = load_plant_set("nss-v2-seek-nominal").nominal
@@ -273,8 +276,8 @@ def test_fsc_energy_is_minimal_among_feasible_inputs():
 
 def test_frequency_shaped_fsc_excites_resonances_less(tmp_path):
     """Residual-vibration peak on the 18 models (0 %), plain FSC vs frequency-shaped FSC."""
-    from hddbench.seek.config import load_seek_experiment
-    from hddbench.seek.run import run_seek
+    from hddbench.problems.nss_seek.config import load_seek_experiment
+    from hddbench.problems.nss_seek.run import run_seek
 
     exp = {
         "name": "shaped", "task": "seek", "plant": {"set": "nss-v2-seek", "loop_gains": [1.0]},
@@ -399,8 +402,8 @@ def test_copy_of_table_scaled_to_one_track(tmp_path):
     shutil.copy(TABLE, tmp_path / "ff.csv")
     path = _seek_yaml(tmp_path, seek={"distances_track": [1, 10]},
                       feedforward={"file": "ff.csv", "column": "u_fsc", "reference": "y_fsc"})
-    from hddbench.seek.config import load_seek_experiment
-    from hddbench.seek.run import seek_inputs
+    from hddbench.problems.nss_seek.config import load_seek_experiment
+    from hddbench.problems.nss_seek.run import seek_inputs
 
     ffs, _ = seek_inputs(load_seek_experiment(path))
     np.testing.assert_allclose(ffs[0].control * 10.0, ffs[1].control, rtol=1e-15)
@@ -410,8 +413,8 @@ def test_copy_of_table_scaled_to_one_track(tmp_path):
 # ------------------------------------------------------------------------------- 2-DOF
 @pytest.fixture(scope="module")
 def twodof_run():
-    from hddbench.seek.config import load_seek_experiment
-    from hddbench.seek.run import run_seek
+    from hddbench.problems.nss_seek.config import load_seek_experiment
+    from hddbench.problems.nss_seek.run import run_seek
 
     cfg = load_seek_experiment(CONFIGS / "experiments" / "seek-fsc-2dof.yaml")
     with threadpool_limits(1):
@@ -497,8 +500,8 @@ def test_cli_design_on_a_seek_experiment(tmp_path):
 def test_seek_with_disturbances_runs_each_seed(tmp_path):
     path = _seek_yaml(tmp_path, disturbances="nss", simulation={"seeds": 2},
                       feedback=str(CONFIGS / "controllers" / "nss-demo-pid-notch.yaml"))
-    from hddbench.seek.config import load_seek_experiment
-    from hddbench.seek.run import run_seek
+    from hddbench.problems.nss_seek.config import load_seek_experiment
+    from hddbench.problems.nss_seek.run import run_seek
 
     with threadpool_limits(1):
         out = run_seek(load_seek_experiment(path))

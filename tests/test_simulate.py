@@ -17,15 +17,15 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.signal import cont2discrete
 
-from hddbench.controllers.base import Controller, HoldSchedule
 from hddbench.controllers.baseline import (
     NSS_DEMO_PID_DEN,
     NSS_DEMO_PID_NUM,
     benchmark_notch_stage,
 )
-from hddbench.disturbances import DisturbanceSpec, SourceSettings, generate
-from hddbench.loop import close_loop
-from hddbench.simulate import simulate_loops
+from hddbench.core.controller import Controller, HoldSchedule
+from hddbench.core.loop import close_loop
+from hddbench.core.simulate import simulate_loops
+from hddbench.problems.nss_common.disturbances import DisturbanceSpec, SourceSettings, generate
 
 N_PERIODS = 600
 
@@ -215,7 +215,7 @@ def test_batch_equals_single_case_runs(nss_v1, demo_controller, disturbances):
 def _controllers_of_every_kind(nss_v1, demo_controller):
     """One controller of each kind in the repository (skips a kind whose designer is absent)."""
     from hddbench.config import load_controller_file
-    from hddbench.run import design_controller
+    from hddbench.problems.nss_tf.run import design_controller
 
     # the demo's two half-period rows on a non-uniform 3-segment schedule (0.5, 0.3, 0.2) Ts
     d = demo_controller

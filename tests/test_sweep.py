@@ -1,4 +1,4 @@
-"""hddbench.sweep: specs, cases, agreement with ``simulate``, executors, resume, bad input."""
+"""hddbench.tasks.sweep: specs, cases, agreement with ``simulate``, executors, resume, bad input."""
 
 from __future__ import annotations
 
@@ -19,8 +19,8 @@ from typer.testing import CliRunner
 from hddbench.cli import app
 from hddbench.config import load_experiment
 from hddbench.errors import ConfigError, ResultsError, SimulationError
-from hddbench.plants import NSS_V1_MODES, NSS_V2_MODES, load_plant_set
-from hddbench.sweep import (
+from hddbench.problems.nss_common.plants import NSS_V1_MODES, NSS_V2_MODES, load_plant_set
+from hddbench.tasks.sweep import (
     LocalExecutor,
     compute_chunk,
     expand_cases,
@@ -30,7 +30,7 @@ from hddbench.sweep import (
     plan_sweep,
     run_sweep,
 )
-from hddbench.sweep.compute import SWEEP_METRICS
+from hddbench.tasks.sweep.compute import SWEEP_METRICS
 
 REPO = Path(__file__).resolve().parents[1]
 EXPERIMENTS = REPO / "configs" / "experiments"
@@ -246,8 +246,8 @@ def test_outputs_summary_and_plots(tmp_path):
 
 
 def test_a_failing_case_is_recorded_and_the_chunk_goes_on(monkeypatch):
-    from hddbench.sweep import compute
-    from hddbench.sweep.runner import _context
+    from hddbench.tasks.sweep import compute
+    from hddbench.tasks.sweep.runner import _context
 
     cfg = _cfg()
     cases = expand_cases(parse_perturb("fn=0.9|1|1.1"), cfg.plants)
@@ -302,7 +302,7 @@ def test_dask_executor_on_a_loopback_scheduler(tmp_path):
 
 
 def test_dask_missing_is_a_clear_config_error(monkeypatch):
-    from hddbench.sweep.executors import make_executor
+    from hddbench.tasks.sweep.executors import make_executor
 
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed
     with pytest.raises(ConfigError, match=r"pip install 'hddbench\[dask\]'"):

@@ -12,10 +12,10 @@ from typer.testing import CliRunner
 
 from hddbench.cli import app
 from hddbench.config import load_experiment
+from hddbench.core.metrics import METRICS
 from hddbench.errors import ConfigError
-from hddbench.metrics import METRICS
 from hddbench.problems.ieej_ds.evaluation import IEEJ_FIGURES
-from hddbench.sweep import parse_perturb, plan_sweep, run_sweep
+from hddbench.tasks.sweep import parse_perturb, plan_sweep, run_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 IEEJ = REPO / "configs" / "experiments" / "ieej-ds-example.yaml"

@@ -12,10 +12,10 @@ from typer.testing import CliRunner
 from hddbench.cli import app
 from hddbench.config import load_controller_file, load_experiment
 from hddbench.errors import ConfigError
-from hddbench.tune import SearchSpace, parse_constraint, parse_objective, parse_vary, tune
-from hddbench.tune.evaluate import Evaluator
-from hddbench.tune.search import TuneInfeasible
-from hddbench.tune.space import controller_data
+from hddbench.tasks.tune import SearchSpace, parse_constraint, parse_objective, parse_vary, tune
+from hddbench.tasks.tune.evaluate import Evaluator
+from hddbench.tasks.tune.search import TuneInfeasible
+from hddbench.tasks.tune.space import controller_data
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "configs" / "experiments"
 runner = CliRunner()
@@ -198,10 +198,10 @@ def test_tune_reports_an_infeasible_search(tmp_path):
 def _predicted_with_margins(name):
     import warnings
 
-    from hddbench.loop import close_loop
-    from hddbench.predict import predict_experiment
-    from hddbench.run import design_controller
-    from hddbench.tune.evaluate import loop_margins
+    from hddbench.core.loop import close_loop
+    from hddbench.problems.nss_tf.predict import predict_experiment
+    from hddbench.problems.nss_tf.run import design_controller
+    from hddbench.tasks.tune.evaluate import loop_margins
 
     cfg = load_experiment(EXPERIMENTS / name)
     with warnings.catch_warnings():

@@ -4,7 +4,7 @@
 coefficients and ``.mat`` files, and provides the benchmark's notch stage as a ready part.
 """
 
-from .base import Controller, HoldSchedule
+from ..core.controller import Controller, HoldSchedule
 from .interop import Series, Stage, as_controller, as_stage, benchmark_notches, series
 
 __all__ = [

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .base import Controller
+from ..core.controller import Controller
 
 __all__ = [
     "NSS_NOTCHES",

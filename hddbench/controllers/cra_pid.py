@@ -47,9 +47,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from ..core.controller import Controller
 from ..errors import ConfigError, DesignError
-from ..plants import Plant, PlantSet
-from .base import Controller
+from ..problems.nss_common.plants import Plant, PlantSet
 from .baseline import benchmark_notch_stage
 from .cra import (
     LS_PRODUCT_BOUND,

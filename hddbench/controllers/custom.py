@@ -48,10 +48,10 @@ from pydantic import (
     model_validator,
 )
 
+from ..core.controller import Controller, HoldSchedule, tf_to_ss
 from ..errors import ConfigError
 from ..limits import order_problem, rate_problem, segments_problem
-from ..plants import PlantSet
-from .base import Controller, HoldSchedule, tf_to_ss
+from ..problems.nss_common.plants import PlantSet
 from .baseline import series_state_space
 from .interop import MatSystem, check_mat_sample_time, load_mat_system
 

@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.controller import Controller, tf_to_ss
 from ..errors import ConfigError
-from .base import Controller, tf_to_ss
 from .baseline import benchmark_notch_stage
 
 __all__ = [

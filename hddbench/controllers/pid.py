@@ -24,8 +24,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..plants import PlantSet
-from .base import Controller, tf_to_ss
+from ..core.controller import Controller, tf_to_ss
+from ..problems.nss_common.plants import PlantSet
 from .baseline import Matrices, benchmark_notch_stage, series_state_space
 
 __all__ = ["NotchSection", "PidConfig", "pid_coefficients", "notch_section", "design"]

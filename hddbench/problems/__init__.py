@@ -2,8 +2,9 @@
 
 A problem supplies its plant sets, its disturbance set, its evaluation window and figures and its
 report section; the plant, controller, lifted loop and engine are the shared ones
-(:mod:`hddbench.plants`, :mod:`hddbench.controllers.base`, :mod:`hddbench.loop`,
-:mod:`hddbench.simulate`).  ``PlantSet.problem`` names the problem a plant set belongs to.
+(:mod:`hddbench.problems.nss_common.plants`, :mod:`hddbench.core.controller`,
+:mod:`hddbench.core.loop`,
+:mod:`hddbench.core.simulate`).  ``PlantSet.problem`` names the problem a plant set belongs to.
 
 - :mod:`hddbench.problems.ieej_ds`: the IEEJ dual-stage (VCM + PZT) benchmark as its public
   Python port runs it.

@@ -1,7 +1,8 @@
 """``design(cfg, plants) -> Controller``: GHF design, its implementations and direct designs.
 
 Pipeline (each step its own module): design model (:mod:`.design_model`) -> generalised plant
-(:mod:`.generalised_plant`) -> lifting with Nf cells (:func:`hddbench.lifting.lift_sampled_data`)
+(:mod:`.generalised_plant`) -> lifting with Nf cells
+(:func:`hddbench.core.lifting.lift_sampled_data`)
 -> problem and assumptions (:mod:`.problem`) -> checked synthesis (:mod:`.synthesis`) -> hold
 function and implementations (:mod:`.holds`). Sign convention: sb10dd's controller is
 ``u = K y`` with ``y`` the sampled position error; hddbench's controller reads ``e = -PES``, so
@@ -17,10 +18,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ...core.controller import Controller, HoldSchedule
+from ...core.lifting import SampledDataPlant, lift_sampled_data, uniform_boundaries
 from ...errors import DesignError
-from ...lifting import SampledDataPlant, lift_sampled_data, uniform_boundaries
-from ...plants import Plant, PlantSet, load_plant_set
-from ..base import Controller, HoldSchedule
+from ...problems.nss_common.plants import Plant, PlantSet, load_plant_set
 from ..minimal import minimal_realisation
 from ._threads import single_threaded_blas
 from .config import STANDARD_IMPLEMENTATIONS, SdhinfConfig

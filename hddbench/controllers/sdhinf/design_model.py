@@ -16,7 +16,13 @@ relying on an exact resonance frequency.
 from __future__ import annotations
 
 from ...errors import ConfigError, DesignError
-from ...plants import ModalParameters, Plant, PlantSet, load_plant_set, perturbed_modal_plant
+from ...problems.nss_common.plants import (
+    ModalParameters,
+    Plant,
+    PlantSet,
+    load_plant_set,
+    perturbed_modal_plant,
+)
 from .config import DesignModel
 
 __all__ = ["build_design_model"]

@@ -55,8 +55,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import block_diag, matrix_balance
 
-from ...lifting import SampledDataPlant
-from ...plants import Plant
+from ...core.lifting import SampledDataPlant
+from ...problems.nss_common.plants import Plant
 
 __all__ = [
     "WeightParameters",

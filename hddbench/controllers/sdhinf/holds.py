@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
-from ...lifting import cell_exponential
+from ...core.lifting import cell_exponential
 from .synthesis import LiftedController
 
 __all__ = [

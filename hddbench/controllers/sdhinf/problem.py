@@ -13,8 +13,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import svdvals
 
+from ...core.lifting import LiftedPlant
 from ...errors import DesignError
-from ...lifting import LiftedPlant
 
 __all__ = ["HinfProblem", "check_assumptions", "with_accumulator"]
 
@@ -42,7 +42,7 @@ class HinfProblem:
 
     @classmethod
     def from_lifted(cls, lifted: LiftedPlant) -> HinfProblem:
-        """The lifted plant of :func:`hddbench.lifting.lift_sampled_data` (``D22 = 0``)."""
+        """The lifted plant of :func:`hddbench.core.lifting.lift_sampled_data` (``D22 = 0``)."""
         return cls(
             lifted.A, lifted.B1, lifted.B2, lifted.C1, lifted.D11, lifted.D12, lifted.C2,
             lifted.D21, np.zeros((lifted.C2.shape[0], lifted.B2.shape[1])),

@@ -1,8 +1,9 @@
 """Loop analysis and spectra of an IEEJ run (what its report reads).
 
-- per case, the loop broken at the sampler (:func:`hddbench.analysis.analyse_case`: margins,
+- per case, the loop broken at the sampler (:func:`hddbench.core.analysis.analyse_case`: margins,
   bandwidths, S, T, intersample sensitivity on the fast grid) of the sum of both paths, and the
-  open loop of each path alone, ``L = L_vcm + L_pzt`` (:func:`hddbench.analysis.loop_transfer`);
+  open loop of each path alone, ``L = L_vcm + L_pzt``
+  (:func:`hddbench.core.analysis.loop_transfer`);
 - the spectra of IEEJ_DUAL_STAGE.md section 8: the plain FFT of each window signal (no window
   function, no scaling) as ``20 log10 |FFT|`` [dB] against ``f_j = j / time[-1]``,
   ``time[-1] = (L - 1) Tsc`` (the port's axis), for yc and ycp of every case (first seed) and
@@ -19,7 +20,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from ...analysis import (
+from ...core.analysis import (
     CaseAnalysis,
     RunAnalysis,
     analyse_case,
@@ -86,7 +87,7 @@ class IeejAnalysis:
         return [c.label for c in self.cases]
 
     def update_metrics(self, metrics: dict[str, Any]) -> None:
-        """The loop figures (hddbench.analysis.ANALYSIS_METRICS) per case and summary."""
+        """The loop figures (hddbench.core.analysis.ANALYSIS_METRICS) per case and summary."""
         RunAnalysis.update_metrics(cast(Any, self), metrics)
 
     def write(self, folder: Path) -> None:

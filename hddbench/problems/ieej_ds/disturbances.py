@@ -219,7 +219,7 @@ def filter_sections(
 
 @cache
 def _default_rro() -> tuple[float, ...]:
-    text = files("hddbench").joinpath("data/ieej_ds/rro.csv").read_text()
+    text = files(__package__).joinpath("data/rro.csv").read_text()
     return tuple(float(v) for v in text.splitlines() if v.strip() and not v.startswith("#"))
 
 

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ...core.metrics import pes_metrics
 from ...errors import ConfigError
-from ...metrics import pes_metrics
 from .disturbances import fast_step
 from .plants import FAST_STEPS, IEEJ_TIMING, TRACK_PITCH_M
 

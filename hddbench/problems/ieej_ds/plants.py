@@ -28,9 +28,9 @@ import yaml
 from numpy.typing import NDArray
 from scipy.linalg import block_diag
 
+from ...core.timing import Timing
 from ...errors import ConfigError
-from ...plants import Plant, PlantSet
-from ...timing import Timing
+from ..nss_common.plants import Plant, PlantSet
 
 __all__ = [
     "IEEJ_TIMING",
@@ -59,7 +59,7 @@ NORMALISATIONS = ("port", "exact")
 @cache
 def cases_data() -> dict[str, Any]:
     """``cases.yaml`` (IEEJ_DUAL_STAGE.md section 2: modes, the 9 cases, the port's divisors)."""
-    text = files("hddbench").joinpath("data/ieej_ds/cases.yaml").read_text()
+    text = files(__package__).joinpath("data/cases.yaml").read_text()
     data: dict[str, Any] = yaml.safe_load(text)
     return data
 

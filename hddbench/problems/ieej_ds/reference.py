@@ -115,7 +115,7 @@ def section6_loop(case_index: int, n_fast: int) -> Section6Loop:
     """
     from scipy.signal import tf2ss
 
-    data_dir = files("hddbench").joinpath("data/ieej_ds")
+    data_dir = files(__package__).joinpath("data")
     data = yaml.safe_load(data_dir.joinpath("cases.yaml").read_text())
     ctrl = yaml.safe_load(data_dir.joinpath("example_controller.yaml").read_text())
     rro = np.array([float(v) for v in data_dir.joinpath("rro.csv").read_text().splitlines()

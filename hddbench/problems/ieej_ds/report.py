@@ -196,7 +196,7 @@ def _markdown(run: dict[str, Any], config: dict[str, Any], metrics: dict[str, An
 def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
                       metrics: dict[str, Any]) -> Path:
     """Figures and ``report.md`` into ``folder`` (module docstring)."""
-    from ... import plots
+    from ...core import plots
 
     folder = Path(folder)
     an = IeejAnalysis.read(folder)
@@ -250,10 +250,10 @@ def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
 
     import yaml
 
-    from ... import plots
-    from ...metrics import METRICS
-    from ...report import write_compare_csv
+    from ...core import plots
+    from ...core.metrics import METRICS
     from ...results import atomic_directory, read_json, read_run
+    from ..nss_tf.report import write_compare_csv
 
     runs = []
     for d in run_dirs:

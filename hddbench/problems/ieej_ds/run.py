@@ -1,10 +1,12 @@
 """One IEEJ dual-stage experiment through the shared loop and engine.
 
-The stages are those of :func:`hddbench.run.run_experiment`: design (coefficients, here) ->
-close each case's lifted loop (:func:`hddbench.loop.close_loop` with the fast grid of 20 points
+The stages are those of :func:`hddbench.problems.nss_tf.run.run_experiment`: design (coefficients,
+here) ->
+close each case's lifted loop (:func:`hddbench.core.loop.close_loop` with the fast grid of 20 points
 per Ts, the fan vibration as the grid output disturbance and the rotational vibration at the
-``vcm`` input) -> the batched engine (:func:`hddbench.simulate.simulate_loops`, window in fast
-steps) -> the figures (:mod:`.evaluation`) -> metrics.json via :func:`hddbench.metrics.summarise`.
+``vcm`` input) -> the batched engine (:func:`hddbench.core.simulate.simulate_loops`, window in fast
+steps) -> the figures (:mod:`.evaluation`) -> metrics.json via
+:func:`hddbench.core.metrics.summarise`.
 What this module adds is the problem's rules: its inputs, its window, its figures.
 """
 
@@ -18,12 +20,12 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ...config import RunConfig
-from ...controllers.base import Controller
+from ...core.controller import Controller
+from ...core.loop import ClosedLoop, close_loop
+from ...core.metrics import METRICS, summarise
+from ...core.simulate import simulate_loops
 from ...errors import ConfigError
-from ...loop import ClosedLoop, close_loop
-from ...metrics import METRICS, summarise
 from ...results import now_iso
-from ...simulate import simulate_loops
 from .disturbances import IeejDisturbanceConfig, IeejDisturbances, generate
 from .evaluation import IEEJ_FIGURES, Window, evaluation_window, figures
 from .plants import FAST_STEPS
@@ -88,7 +90,7 @@ def run_ieej(
     With ``analyse`` the head position and PZT stroke are kept for the spectra, and the loop
     analysis (margins of the sum loop, each path's open loop, S) is added (:mod:`.analysis`).
     """
-    from ...run import RunOutput, case_info, design_controller
+    from ..nss_tf.run import RunOutput, case_info, design_controller
 
     started = now_iso()
     t0 = time.perf_counter()
@@ -141,5 +143,5 @@ def run_ieej(
     )
 
 
-#: The entry point hddbench.run.run_experiment calls for this problem.
+#: The entry point hddbench.problems.nss_tf.run.run_experiment calls for this problem.
 run_problem = run_ieej

@@ -1,4 +1,4 @@
-"""The IEEJ dual-stage benchmark's sweep hooks (:class:`hddbench.sweep.problem.SweepProblem`).
+"""The IEEJ dual-stage benchmark's sweep hooks (:class:`hddbench.tasks.sweep.problem.SweepProblem`).
 
 A sweep case is one of the 9 cases of ``cases.yaml`` (IEEJ_DUAL_STAGE.md section 2) with its
 parameters multiplied by factors (``1 + delta/100``, the sweep's convention):
@@ -32,14 +32,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...config import RunConfig
+from ...core.loop import ClosedLoop, close_loop
+from ...core.simulate import simulate_loops
 from ...errors import ConfigError
-from ...loop import ClosedLoop, close_loop
-from ...plants import Plant, PlantSet, load_plant_set
-from ...simulate import simulate_loops
-from ...sweep.cases import MAX_CASES, MC_STREAM, SweepCase
-from ...sweep.compute import SweepContext
-from ...sweep.problem import SweepProblem
-from ...sweep.spec import PerturbationSpec, Target
+from ...perturbation import PerturbationSpec, Target
+from ...tasks.sweep.cases import MAX_CASES, MC_STREAM, SweepCase
+from ...tasks.sweep.compute import SweepContext
+from ...tasks.sweep.problem import SweepProblem
+from ..nss_common.plants import Plant, PlantSet, load_plant_set
 from .evaluation import IEEJ_FIGURES, figures
 from .plants import FAST_STEPS, cases_data, ieej_plant
 
@@ -107,7 +107,7 @@ def _pct(f: float) -> str:
 
 
 def expand_ieej(spec: PerturbationSpec, plants: PlantSet) -> list[SweepCase]:
-    """Every case of ``spec`` (order as :func:`hddbench.sweep.cases.expand_cases`: base case,
+    """Every case of ``spec`` (order as :func:`hddbench.tasks.sweep.cases.expand_cases`: base case,
     then Monte Carlo sample, then the grid with the last axis fastest).
 
     Raises
@@ -165,7 +165,7 @@ def expand_ieej(spec: PerturbationSpec, plants: PlantSet) -> list[SweepCase]:
 
 
 def _context(cfg: RunConfig) -> tuple[SweepContext, list[int]]:
-    from ...run import design_controller
+    from ..nss_tf.run import design_controller
     from .run import ieej_inputs
 
     ctrl = design_controller(cfg.controller, cfg.plants)

@@ -1,0 +1,154 @@
+"""``hddbench simulate`` on a ``task: seek`` experiment: load, run, write, print.  No numerics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rich.table import Table
+
+from ...errors import ConfigError
+from .evaluate import SEEK_METRICS
+
+__all__ = ["simulate_seek_command", "print_seek_table", "sweep_seek_command",
+           "design_seek_command"]
+
+_HEADS = {"seek_time_ms": "seek [ms]", "overshoot_track": "overshoot [track]",
+          "residual_peak": "residual peak", "control_peak_a": "|u| max [A]",
+          "control_rate_peak_a": "|Δu| max [A]"}
+
+
+def _f(v: Any) -> str:
+    return "-" if v is None else f"{v:.4g}"
+
+
+def _worst_table(title: str, last_column: str) -> Table:
+    """The columns of a worst-per-seek-input table: input, settled, each figure, a case."""
+    t = Table(title=title)
+    t.add_column("seek input")
+    t.add_column("settled", justify="right")
+    for m in SEEK_METRICS:
+        t.add_column(f"worst {_HEADS[m]}", justify="right")
+    t.add_column(last_column)
+    return t
+
+
+def print_seek_table(metrics: dict[str, Any], title: str, console: Any, err_console: Any) -> None:
+    """Worst over cases per seek input; the cases that never settle or are unstable."""
+    t = _worst_table(title, "worst case")
+    for lab, s in metrics["by_input"].items():
+        n = sum(1 for r in metrics["cases"] if r["input"] == lab)
+        t.add_row(lab, f"{s['settled_rows']}/{n}", *(_f(s["worst"][m]) for m in SEEK_METRICS),
+                  str(s["worst_case"].get("seek_time_ms") or "-").split(" | ")[0])
+    console.print(t)
+    for lab, s in metrics["by_input"].items():
+        if s["not_settled"]:
+            err_console.print(f"[yellow]{lab}: never settles within the simulation on "
+                              f"{len(s['not_settled'])} case(s)[/]")
+    bad = metrics["summary"]["unstable_cases"]
+    if bad:
+        err_console.print(f"[bold red]unstable feedback loop on {len(bad)} case(s):[/] "
+                          + ", ".join(bad))
+
+
+def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: int | None,
+                          seeds: int | None, cases: str | None, force: bool, report: bool,
+                          console: Any, err_console: Any) -> None:
+    """The body of ``hddbench simulate`` for a seek experiment."""
+    from ...output_folders import default_folder, reserve
+    from .config import load_seek_experiment
+    from .run import run_seek, write_seek_run
+
+    if revolutions is not None:
+        raise ConfigError("a seek runs for seek.duration_s, not for revolutions",
+                          "--revolutions")
+    cfg = load_seek_experiment(experiment).with_seeds(seeds)
+    if cases:
+        cfg = cfg.with_cases(cases)
+    out_dir = out or default_folder(cfg.name, source=cfg.source, key="name")
+    with reserve(out_dir, force):  # before computing: a second run to out_dir stops at once
+        output = run_seek(cfg)
+        write_seek_run(output, out_dir, force=force, report=report)
+    print_seek_table(output.metrics, f"{cfg.name} (seek, {len(cfg.plants)} cases, "
+                     f"{output.elapsed_s:.2f} s)", console, err_console)
+    console.print(f"wrote {out_dir}")
+
+
+def sweep_seek_command(experiment: Path, perturb: str, *, out: Path | None, executor: str,
+                       resume: bool, chunk_size: int, force: bool, plots: bool,
+                       revolutions: int | None, seeds: int | None, console: Any) -> None:
+    """The body of ``hddbench sweep`` for a seek experiment (in process, no chunk store)."""
+    from .config import load_seek_experiment
+    from .sweep import run_seek_sweep
+
+    if revolutions is not None or seeds is not None:
+        raise ConfigError("a seek sweep runs the experiment's seek as configured (no "
+                          "--revolutions or --seeds)", "--revolutions" if revolutions else
+                          "--seeds")
+    if executor != "local" or resume:
+        raise ConfigError("a seek sweep runs in process (--executor local, no --resume): a "
+                          "seek case takes milliseconds", "--executor" if executor != "local"
+                          else "--resume")
+    from ...output_folders import default_folder
+
+    cfg = load_seek_experiment(experiment)
+    out_dir = out or default_folder(cfg.name, suffix="-sweep", source=cfg.source, key="name")
+    summary = run_seek_sweep(cfg, perturb, out_dir, chunk_size=chunk_size, force=force,
+                             plots=plots)
+    t = _worst_table(f"seek sweep: {summary['cases']} cases, {summary['elapsed_s']:.2f} s",
+                     "worst case (seek time)")
+    for lab, e in summary["by_input"].items():
+        t.add_row(lab, f"{e['settled']}/{e['cases']}", *(_f(e[m]["worst"]) for m in SEEK_METRICS),
+                  str(e["seek_time_ms"]["worst_case"] or "-"))
+    console.print(t)
+    for lab, e in summary["by_input"].items():
+        if e["unstable"] or e["not_settled"]:
+            console.print(f"{lab}: {len(e['unstable'])} unstable, {len(e['not_settled'])} never "
+                          "settle", highlight=False)
+    console.print(f"wrote {out_dir}")
+
+
+def design_seek_command(experiment: Path, *, out: Path | None, force: bool, console: Any,
+                        err_console: Any) -> None:
+    """``hddbench design`` on a seek experiment: every feedforward (and the feedback)."""
+    from scipy.io import savemat
+
+    from ...core.loop import close_loop
+    from ...output_folders import default_folder, reserve
+    from ...results import atomic_directory, write_json
+    from ..nss_tf.run import design_controller
+    from .config import load_seek_experiment
+    from .run import seek_design_record, seek_inputs, write_feedforward_csv
+
+    cfg = load_seek_experiment(experiment)
+    out_dir = out or default_folder(cfg.name, "design-", source=cfg.source, key="name")
+    with reserve(out_dir, force):  # before designing: a second design to out_dir stops at once
+        ctrl = design_controller(cfg.feedback, cfg.plants) if cfg.feedback is not None else None
+        ffs, _ = seek_inputs(cfg)
+        timing = cfg.plants.timing
+        loops = [close_loop(p, ctrl, timing, 1) for p in cfg.plants] if ctrl is not None else None
+        rec = seek_design_record(cfg, ctrl, loops, ffs)
+        with atomic_directory(out_dir, force, kind="design") as tmp:
+            write_json(tmp / "design.json", rec)
+            write_feedforward_csv(tmp / "feedforward.csv", ffs)
+            if ctrl is not None:
+                savemat(tmp / "controller.mat", ctrl.to_mat_dict())
+    t = Table(title=f"{cfg.name}: feedforward")
+    for head in ("input", "kind", "N", "cost", "peak [A]", "energy [A^2]", "rest at step"):
+        t.add_column(head, justify="left" if head in ("input", "kind", "cost") else "right")
+    for f in ffs:
+        info = f.info
+        t.add_row(f"{f.name} {f.distance_track:g} track", str(info.get("kind")),
+                  str(info.get("samples", "-")), str(info.get("cost", "table")),
+                  _f(float(abs(f.control).max())), _f(float((f.control ** 2).sum())),
+                  str(info.get("rest_step", "-")))
+    console.print(t)
+    if loops is not None:
+        bad = [p.label for p, lp in zip(cfg.plants, loops, strict=True) if not lp.stable]
+        if bad:
+            err_console.print(f"[bold red]feedback unstable[/] on {len(bad)} of {len(loops)} "
+                              f"cases: {', '.join(bad)}")
+        else:
+            console.print(f"feedback {ctrl.name if ctrl else ''}: stable on all {len(loops)} "
+                          "cases")
+    console.print(f"wrote {out_dir}/design.json and feedforward.csv")

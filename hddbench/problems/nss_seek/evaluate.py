@@ -1,0 +1,174 @@
+"""The seek evaluation, exactly as the toolbox's ``evseek`` (per case; over cases the maximum).
+
+On the output grid ``t_m = m dt`` (m = 0..n-1) with the target d:
+
+- **seek time** [ms]: ``se`` = the last 1-based index m + 1 where ``|y - d| >= band`` (0.1
+  track); seek time = ``se dt``.  When the last sample is outside the band the case **never
+  settles** within the simulation: reported as such, with no seek time;
+- **overshoot** [track]: ``max(y) - d`` (for a negative distance, ``d - min(y)``);
+- **residual vibration**: ``|FFT|`` of ``y - d`` over the 1-based samples ``se .. se +
+  fix(10 ms / dt)`` (evseek's ``y(seek_on:end_idx)``, cut at the end of the simulation),
+  zero-padded to 2^14 points, bins ``f = j / (2^14 dt)``, ``j < 2^13`` (evseek's ``fftgain``);
+  reported: its peak [track] and peak frequency [Hz] within ``residual_band_hz`` (default
+  1-20 kHz: the resonances, not the settling offset at DC);
+- **control peak** [A]: ``max |u|``; **control rate peak** [A]: the largest change between
+  consecutive held input values (per Ts for a single-rate input, per Ts/2 behind the
+  benchmark's notch stage).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["SEEK_METRICS", "SeekFigures", "evaluate_seek", "residual_spectrum", "summarise_seek"]
+
+#: Figures judged by the regression gate (declared with units in hddbench.core.metrics.METRICS).
+SEEK_METRICS = ("seek_time_ms", "overshoot_track", "residual_peak", "control_peak_a",
+                "control_rate_peak_a")
+
+
+@dataclass
+class SeekFigures:
+    """Per (case, seek) figures, shape (C, I); NaN where undefined (never settled / unstable)."""
+
+    seek_index: NDArray[np.int64]
+    settled: NDArray[np.bool_]
+    seek_time_ms: NDArray[np.float64]
+    overshoot_track: NDArray[np.float64]
+    y_max_track: NDArray[np.float64]
+    residual_peak: NDArray[np.float64]
+    residual_peak_hz: NDArray[np.float64]
+    control_peak_a: NDArray[np.float64]
+    control_rate_peak_a: NDArray[np.float64]
+    spectrum: NDArray[np.float64]
+    frequency_hz: NDArray[np.float64]
+
+
+def residual_spectrum(
+    err: NDArray[np.float64], start: int, dt: float, window_s: float, fft_points: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """evseek's ``fftgain`` of ``err[start : start + fix(window_s/dt) + 1]`` zero-padded."""
+    stop = start + int(np.fix(window_s / dt)) + 1
+    seg = err[start:stop]
+    if seg.size > fft_points:
+        seg = seg[:fft_points]
+    spec = np.abs(np.fft.rfft(seg, fft_points))[: fft_points // 2]  # = |fft| of a real signal
+    f = np.arange(fft_points // 2) / fft_points / dt
+    return spec, f
+
+
+def evaluate_seek(position: NDArray[np.float64], control: NDArray[np.float64],
+                  control_steps: NDArray[np.float64], distances: NDArray[np.float64],
+                  simulated: NDArray[np.bool_], dt: float, settings: Any) -> SeekFigures:
+    """Every evseek figure of every (case, seek) (module docstring).
+
+    Parameters
+    ----------
+    position, control : ndarray (C, I, n)
+        Head position [track] and control input [A] on the grid.
+    control_steps : ndarray (C, I, K)
+        Held input values in time order [A].
+    distances : ndarray (I,)
+        Targets [track].
+    simulated : ndarray (C,)
+    dt : float
+        Grid step [s].
+    settings : SeekSettings
+        ``settle_band_track``, ``residual_time_s``, ``fft_points``, ``residual_band_hz``.
+    """
+    C, n_in, n = position.shape
+    nf = settings.fft_points // 2
+    out = {k: np.full((C, n_in), np.nan) for k in ("seek_time_ms", "overshoot_track", "y_max_track",
+                                                 "residual_peak", "residual_peak_hz",
+                                                 "control_peak_a", "control_rate_peak_a")}
+    se = np.full((C, n_in), -1, dtype=np.int64)
+    settled = np.zeros((C, n_in), bool)
+    spectrum = np.full((C, n_in, nf), np.nan)
+    freq = np.arange(nf) / settings.fft_points / dt
+    lo, hi = settings.residual_band_hz
+    band = np.flatnonzero((freq >= lo) & (freq <= hi))
+    for c in np.flatnonzero(simulated):
+        for i in range(n_in):
+            d = float(distances[i])
+            y = position[c, i]
+            err = y - d
+            outside = np.flatnonzero(~(np.abs(err) < settings.settle_band_track))
+            s1 = int(outside[-1]) + 1 if outside.size else 0  # evseek's 1-based se
+            se[c, i] = s1
+            sign = 1.0 if d > 0 else -1.0
+            out["overshoot_track"][c, i] = float(np.max(sign * (y - d)))
+            out["y_max_track"][c, i] = float(np.max(y))
+            out["control_peak_a"][c, i] = float(np.max(np.abs(control[c, i])))
+            steps = np.concatenate([[0.0], control_steps[c, i]])
+            out["control_rate_peak_a"][c, i] = float(np.max(np.abs(np.diff(steps))))
+            if s1 >= n:
+                continue  # never settles within the simulation
+            settled[c, i] = True
+            out["seek_time_ms"][c, i] = s1 * dt * 1e3
+            spec, _ = residual_spectrum(err, max(s1 - 1, 0), dt, settings.residual_time_s,
+                                        settings.fft_points)
+            spectrum[c, i] = spec
+            if band.size:
+                j = int(band[np.argmax(spec[band])])
+                out["residual_peak"][c, i] = float(spec[j])
+                out["residual_peak_hz"][c, i] = float(freq[j])
+    return SeekFigures(se, settled, spectrum=spectrum, frequency_hz=freq, **out)
+
+
+def _value(v: float) -> float | None:
+    return None if not np.isfinite(v) else float(v)
+
+
+def summarise_seek(fig: SeekFigures, case_info: list[dict[str, Any]], input_labels: list[str],
+                   distances: NDArray[np.float64], stable: NDArray[np.bool_],
+                   simulated: NDArray[np.bool_], spectral_radius: NDArray[np.float64]
+                   ) -> dict[str, Any]:
+    """``metrics.json`` of a seek run: one row per (case, seek), then the worst over rows.
+
+    A row is ``stable`` when its loop was simulated (an open loop counts: a finite-horizon
+    seek); ``settled`` says whether it entered the band for good.  ``summary`` holds the mean,
+    the worst (max) and the worst row of each figure over the settled rows, the rows that
+    never settled and the unstable cases; ``by_input`` the same worst values per seek input
+    (a feedforward at one distance), over cases.
+    """
+    rows = []
+    C, n_in = fig.settled.shape
+    for c, info in enumerate(case_info):
+        for i in range(n_in):
+            row: dict[str, Any] = {
+                "label": f"{info['label']} | {input_labels[i]}", "case": info["label"],
+                "case_index": info["index"], "model": info["model"],
+                "loop_gain": info["loop_gain"], "input": input_labels[i],
+                "distance_track": float(distances[i]), "stable": bool(simulated[c]),
+                "loop_stable": bool(stable[c]), "spectral_radius": float(spectral_radius[c]),
+                "settled": bool(fig.settled[c, i]),
+            }
+            for name in (*SEEK_METRICS, "residual_peak_hz", "y_max_track"):
+                row[name] = _value(getattr(fig, name)[c, i])
+            rows.append(row)
+
+    def worst_of(sel: list[dict[str, Any]]) -> dict[str, Any]:
+        mean: dict[str, float | None] = {}
+        worst: dict[str, float | None] = {}
+        worst_case: dict[str, str | None] = {}
+        for name in SEEK_METRICS:
+            vals = [(r[name], r["label"]) for r in sel if r["settled"] and r[name] is not None]
+            if not vals:
+                mean[name] = worst[name] = worst_case[name] = None
+                continue
+            v = np.array([a for a, _ in vals])
+            j = int(np.argmax(v))
+            mean[name], worst[name], worst_case[name] = float(v.mean()), float(v[j]), vals[j][1]
+        return {"mean": mean, "worst": worst, "worst_case": worst_case,
+                "settled_rows": sum(r["settled"] for r in sel),
+                "not_settled": [r["label"] for r in sel if r["stable"] and not r["settled"]]}
+
+    summary = worst_of(rows)
+    summary["stable_cases"] = int(np.sum(simulated))
+    summary["unstable_cases"] = [case_info[c]["label"] for c in np.flatnonzero(~simulated)]
+    by_input = {lab: worst_of([r for r in rows if r["input"] == lab]) for lab in input_labels}
+    return {"task": "seek", "cases": rows, "summary": summary, "by_input": by_input}

@@ -1,0 +1,257 @@
+"""``report.md`` and figures of a seek run; comparisons of seek runs.  Reads, never simulates.
+
+Files written into the run folder: ``report.md``, ``seek_control.png`` (control input of all
+cases), ``seek_response.png`` (head response near the target: 0-2 ms, target +- 0.5 track, the
++-0.1 band and the seek time, one panel per loop gain), ``seek_residual.png`` (residual-
+vibration spectra, 0-20 kHz).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...cells import cell
+from ...errors import ResultsError
+from ...results import atomic_directory, read_json, read_run
+from .evaluate import SEEK_METRICS
+
+__all__ = ["SEEK_REPORT_FILES", "SEEK_RUN_INPUTS", "is_seek_run", "write_seek_report",
+           "rebuild_seek_report", "compare_seek_runs"]
+
+SEEK_REPORT_FILES = ("report.md", "seek_control.png", "seek_response.png", "seek_residual.png")
+SEEK_RUN_INPUTS = ("run.json", "config.yaml", "metrics.json", "design.json", "seek.npz")
+
+_TITLES = {"seek_time_ms": "seek time [ms]", "overshoot_track": "overshoot [track]",
+           "residual_peak": "residual peak [track]", "control_peak_a": "control peak [A]",
+           "control_rate_peak_a": "max |Δu| [A]"}
+
+
+def is_seek_run(run_dir: Path) -> bool:
+    """True when ``run_dir/metrics.json`` is a seek run's (``task: seek``)."""
+    path = Path(run_dir) / "metrics.json"
+    if not path.is_file():
+        return False
+    try:
+        return read_json(path).get("task") == "seek"
+    except ResultsError:
+        return False
+
+
+def _fmt(v: Any, digits: int = 4) -> str:
+    return cell(v, digits, dash="–", false="**no**", style="g")
+
+
+def _table(head: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] * len(head)) + "|"]
+    lines += ["| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _header(run: dict[str, Any], cfg: dict[str, Any], design: dict[str, Any],
+            metrics: dict[str, Any], Ts: float, dt: float) -> str:
+    versions = ", ".join(f"{k} {v}" for k, v in (run.get("versions") or {}).items() if v)
+    plant = cfg.get("plant")
+    plant_name = plant if isinstance(plant, str) else (plant or {}).get("set", "?")
+    mach = run.get("machine") or {}
+    seek = cfg.get("seek", {})
+    fb = (f"{design.get('name', '?')} (kind {design.get('kind', '?')}), hold segments "
+          f"{[round(s, 4) for s in design.get('hold_schedule', [])]} × Ts"
+          if design.get("kind") != "none" else "none (open loop: feedforward only)")
+    ffs = ", ".join(f"{f['name']} ({f.get('kind')})" for f in design.get("feedforward", []))
+    cases = sorted({r["case"] for r in metrics["cases"]})
+    rows = [
+        ["config hash", f"`{run.get('config_hash', '?')}`"],
+        ["experiment", f"{cfg.get('name')} (`{run.get('source', '?')}`), task seek"],
+        ["feedback", fb],
+        ["feedforward", ffs or "?"],
+        ["plant set", f"{plant_name}: {len(cases)} cases, Ts = {Ts * 1e6:.4f} µs"],
+        ["seek", f"distances {seek.get('distances_track')} track, {seek.get('duration_s')} s on "
+         f"the Ts/{seek.get('output_points')} grid (dt = {dt * 1e6:.4f} µs), band "
+         f"±{seek.get('settle_band_track')} track, disturbances "
+         f"{(cfg.get('disturbances') or {}).get('name', cfg.get('disturbances'))}"],
+        ["versions", versions or "?"],
+        ["git commit", f"`{run.get('git_commit')}`"],
+        ["machine", f"{mach.get('platform', '?')}, Python {mach.get('python', '?')}, "
+         f"{mach.get('cpus', '?')} CPUs"],
+        ["run", f"started {run.get('started', '?')}, {run.get('elapsed_s', 0.0):.2f} s"],
+    ]
+    return (f"# hddbench seek report: {cfg.get('name')}\n\n{cfg.get('description') or ''}\n\n"
+            + _table(["", ""], [[f"**{a}**", b] for a, b in rows]))
+
+
+def _by_input(metrics: dict[str, Any]) -> str:
+    head = ["seek input", "settled", *(f"worst {_TITLES[m]}" for m in SEEK_METRICS),
+            "worst case (seek time)"]
+    rows = []
+    for lab, s in metrics["by_input"].items():
+        n = sum(1 for r in metrics["cases"] if r["input"] == lab)
+        rows.append([lab, f"{s['settled_rows']}/{n}", *(_fmt(s["worst"][m]) for m in
+                                                        SEEK_METRICS),
+                     str(s["worst_case"].get("seek_time_ms") or "–").split(" | ")[0]])
+    text = _table(head, rows)
+    notes = []
+    for lab, s in metrics["by_input"].items():
+        if s["not_settled"]:
+            notes.append(f"- **{lab}: never settles** within the simulation on "
+                         f"{len(s['not_settled'])} case(s): "
+                         + ", ".join(x.split(" | ")[0] for x in s["not_settled"]))
+    bad = metrics["summary"].get("unstable_cases") or []
+    if bad:
+        notes.append(f"- **Unstable feedback loop** (not simulated): {', '.join(bad)}")
+    return text + ("\n\n" + "\n".join(notes) if notes else "")
+
+
+def _by_loop_gain(metrics: dict[str, Any]) -> str:
+    """Worst seek time and overshoot per seek input and loop gain (the toolbox's panels)."""
+    gains = sorted({r["loop_gain"] for r in metrics["cases"]}, key=lambda g: (g != 1.0, g))
+    head = ["seek input", *(f"{100 * (g - 1):+.0f} %: seek [ms] / overshoot [track]"
+                            for g in gains)]
+    rows = []
+    for lab in metrics["by_input"]:
+        cells = [lab]
+        for g in gains:
+            sel = [r for r in metrics["cases"] if r["input"] == lab and r["loop_gain"] == g]
+            st = [r["seek_time_ms"] for r in sel if r["seek_time_ms"] is not None]
+            ov = [r["overshoot_track"] for r in sel if r["overshoot_track"] is not None]
+            unsettled = sum(1 for r in sel if r["stable"] and not r["settled"])
+            text = f"{_fmt(max(st)) if st else '–'} / {_fmt(max(ov)) if ov else '–'}"
+            cells.append(text + (f" ({unsettled} never settle)" if unsettled else ""))
+        rows.append(cells)
+    return _table(head, rows)
+
+
+def _per_case(metrics: dict[str, Any]) -> str:
+    head = ["case", "seek input", "settled", *(_TITLES[m] for m in SEEK_METRICS),
+            "residual peak at [Hz]"]
+    rows = [[r["case"], r["input"], _fmt(r["settled"]) if r["stable"] else "unstable",
+             *(_fmt(r[m]) for m in SEEK_METRICS), _fmt(r.get("residual_peak_hz"), 5)]
+            for r in metrics["cases"]]
+    return _table(head, rows)
+
+
+_DEFINITIONS = """\
+The toolbox's `evseek` (hddbench.problems.nss_seek.evaluate), on the output grid t = m dt:
+- **seek time** [ms]: se = the last 1-based index with |y − target| ≥ 0.1 track, seek time =
+  se · dt; a case still outside the band at the end **never settles** (no seek time).
+- **overshoot** [track]: max y − target.
+- **residual vibration**: |FFT| of y − target over evseek's samples se .. se + fix(10 ms / dt),
+  zero-padded to 2^14 points; the **residual peak** is its maximum in the resonance band
+  (seek.residual_band_hz, default 1-20 kHz) and the frequency where it occurs.
+- **control peak** [A]: max |u| of the commanded input (feedback + feedforward, before the loop
+  gain and the delay); **max |Δu|** [A]: the largest change between consecutive held values (per
+  Ts for a single-rate input, per Ts/2 behind the benchmark's notch stage).
+- y is the head position relative to the track (y + flutter + RRO; y without disturbances),
+  simulated exactly (hddbench.core.loop, hddbench.core.simulate): the feedforward is held at Ts and
+  sees
+  the loop gain and the 10 µs input delay, as the toolbox's `fscsim`.
+"""
+
+
+def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> Path:
+    """Figures and ``report.md`` of a seek run folder from its stored files."""
+    from ..nss_tf.report import read_config_yaml
+    from .plots import plot_seek_control, plot_seek_residual, plot_seek_response
+
+    folder = Path(folder)
+    run = run_info if run_info is not None else read_json(folder / "run.json")
+    cfg = read_config_yaml(folder)
+    metrics = read_json(folder / "metrics.json")
+    design = read_json(folder / "design.json")
+    try:
+        with np.load(folder / "seek.npz") as z:
+            data = {k: z[k] for k in z.files}
+    except (OSError, ValueError) as exc:
+        raise ResultsError(f"{folder}/seek.npz: cannot read ({exc})") from None
+    for name in SEEK_REPORT_FILES:
+        (folder / name).unlink(missing_ok=True)
+    Ts, dt = float(data["sample_time"]), float(data["grid_step"])
+    pos = np.asarray(data["position"], float)
+    t = np.arange(pos.shape[2]) * dt
+    inputs = [str(x) for x in data["input_labels"]]
+    gains = np.asarray(data["loop_gains"], float)
+    C, n_in = pos.shape[:2]
+    st = np.full((C, n_in), np.nan)
+    for k, r in enumerate(metrics["cases"]):
+        if r["seek_time_ms"] is not None:
+            st[k // n_in, k % n_in] = r["seek_time_ms"]
+    band = float(cfg.get("seek", {}).get("settle_band_track", 0.1))
+    plot_seek_control(folder / "seek_control.png", t, np.asarray(data["control"], float), gains,
+                      inputs)
+    plot_seek_response(folder / "seek_response.png", t, pos, gains, inputs,
+                       np.asarray(data["distances"], float), st, band)
+    plot_seek_residual(folder / "seek_residual.png", np.asarray(data["frequency_hz"], float),
+                       np.asarray(data["spectrum"], float), gains, inputs)
+    figs = [("seek_control.png", "control input of all cases (0-2 ms)"),
+            ("seek_response.png", "head response near the target, ±0.1 track band and the "
+             "worst seek time of each panel"),
+            ("seek_residual.png", "residual vibration: |FFT| of y − target from the seek time "
+             "to 10 ms later, zero-padded to 2^14 points")]
+    parts = [
+        _header(run, cfg, design, metrics, Ts, dt),
+        "## Seek summary (worst over cases)\n\n" + _by_input(metrics),
+        "## Worst per loop gain\n\n" + _by_loop_gain(metrics),
+        "## Figures\n\n" + "\n\n".join(f"![{c}]({f})\n\n*{c}.*" for f, c in figs),
+        "## Seek table (per case)\n\n" + _per_case(metrics),
+        "## Definitions\n\n" + _DEFINITIONS,
+    ]
+    (folder / "report.md").write_text("\n\n".join(parts) + "\n")
+    return folder / "report.md"
+
+
+def rebuild_seek_report(run_dir: Path) -> Path:
+    """Rebuild a complete seek run's report from its stored files, atomically."""
+    from ..nss_tf.report import _stage_copy
+
+    run_dir = Path(run_dir)
+    read_run(run_dir, SEEK_RUN_INPUTS)
+    # a staged copy of every stored file: a complete run folder may predate the output marker
+    with atomic_directory(run_dir, force=True, require_marker=False) as tmp:
+        _stage_copy(run_dir, tmp)
+        for name in SEEK_REPORT_FILES:
+            (tmp / name).unlink(missing_ok=True)
+        write_seek_report(tmp)
+    return run_dir / "report.md"
+
+
+def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Path:
+    """``compare.md``, ``compare.csv`` and ``compare_seek.png`` for several seek runs."""
+    from ..nss_tf.report import write_compare_csv
+    from .plots import plot_compare_seek
+
+    runs = []
+    for d in run_dirs:
+        run = read_run(Path(d), SEEK_RUN_INPUTS)
+        if not is_seek_run(Path(d)):
+            raise ResultsError(f"{d} is a track-following run: compare seek runs with seek runs")
+        runs.append((Path(d), run, read_json(Path(d) / "metrics.json"),
+                     read_json(Path(d) / "design.json")))
+    names = [p.name for p, *_ in runs]
+    names = [n if names.count(n) == 1 else f"{n} ({i + 1})" for i, n in enumerate(names)]
+    head = ["run", "feedback", "config hash", "seek input", "settled",
+            *(f"worst {m}" for m in SEEK_METRICS)]
+    rows: list[list[Any]] = []
+    bars = []
+    for name, (_, run, metrics, design) in zip(names, runs, strict=True):
+        worst_st = []
+        for lab, s in metrics["by_input"].items():
+            n = sum(1 for r in metrics["cases"] if r["input"] == lab)
+            rows.append([name, design.get("name", "?"), run.get("config_hash", "?"), lab,
+                         f"{s['settled_rows']}/{n}", *(s["worst"][m] for m in SEEK_METRICS)])
+            v = s["worst"]["seek_time_ms"]
+            worst_st.append(np.nan if v is None else v)
+        bars.append((name, list(metrics["by_input"]), np.array(worst_st)))
+    with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
+        write_compare_csv(tmp / "compare.csv", head, rows)
+        plot_compare_seek(tmp / "compare_seek.png", bars)
+        md_rows = [[str(c) if not isinstance(c, float) else _fmt(c) for c in
+                    ["–" if v is None else v for v in row]] for row in rows]
+        md = ("# hddbench seek comparison\n\n"
+              + "\n".join(f"- **{n}**: `{p}`" for n, (p, *_) in zip(names, runs, strict=True))
+              + "\n\n" + _table(head, md_rows)
+              + "\n\nWorst over each run's cases (– : no case settled).\n\n"
+              "![worst seek time per seek input](compare_seek.png)\n")
+        (tmp / "compare.md").write_text(md)
+    return Path(out_dir) / "compare.md"

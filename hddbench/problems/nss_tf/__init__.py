@@ -1,0 +1,2 @@
+"""The NSS benchmark's track-following problem (BENCHMARK.md, the first problem): its run,
+streamed evaluation, analytic predictor, report, in-memory figures and sweep hooks."""
