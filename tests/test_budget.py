@@ -13,13 +13,18 @@ from typer.testing import CliRunner
 import hddbench
 from hddbench.cli import app
 from hddbench.config import load_experiment
-from hddbench.controllers.base import HoldSchedule
-from hddbench.disturbances import SOURCES
-from hddbench.loop import close_loop
-from hddbench.predict import evaluation_window, noise_model, predict_loops, rro_model
+from hddbench.core.controller import HoldSchedule
+from hddbench.core.loop import close_loop
+from hddbench.problems.nss_common.disturbances import SOURCES
 from hddbench.problems.nss_tf.budget import cumulative_spectrum, source_budget
 from hddbench.problems.nss_tf.limit import case_limit, limit_controller
-from hddbench.run import design_controller
+from hddbench.problems.nss_tf.predict import (
+    evaluation_window,
+    noise_model,
+    predict_loops,
+    rro_model,
+)
+from hddbench.problems.nss_tf.run import design_controller
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 DEMO = CONFIGS / "experiments" / "nss-v1-demo.yaml"

@@ -11,18 +11,18 @@ from typer.testing import CliRunner
 
 from hddbench.cli import app
 from hddbench.config import load_experiment
-from hddbench.controllers.base import HoldSchedule
+from hddbench.core.controller import HoldSchedule
 from hddbench.core.h2 import RHO_STEPS, h2_filter, rho_scale, solve_h2
+from hddbench.core.loop import close_loop, open_plant
 from hddbench.core.lyapunov import solve_stein
-from hddbench.loop import close_loop, open_plant
-from hddbench.predict import (
+from hddbench.problems.nss_tf.limit import case_limit, limit_controller, limit_plant
+from hddbench.problems.nss_tf.predict import (
     _augmented,
     evaluation_window,
     noise_model,
     predict_loop,
     rro_model,
 )
-from hddbench.problems.nss_tf.limit import case_limit, limit_controller, limit_plant
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 DEMO = CONFIGS / "experiments" / "nss-v1-demo.yaml"
@@ -150,8 +150,8 @@ def _nss_tf_experiments():
 @pytest.mark.slow
 @pytest.mark.parametrize("path", _nss_tf_experiments(), ids=lambda p: p.stem)
 def test_no_design_in_configs_beats_the_limit(path):
-    from hddbench.predict import predict_experiment
-    from hddbench.run import design_controller
+    from hddbench.problems.nss_tf.predict import predict_experiment
+    from hddbench.problems.nss_tf.run import design_controller
 
     cfg = load_experiment(path)
     ctrl = design_controller(cfg.controller, cfg.plants)

@@ -75,10 +75,10 @@ def _reference(A, Q):
 @pytest.fixture(scope="module")
 def lqg_loops():
     from hddbench.config import load_experiment
-    from hddbench.controllers.base import HoldSchedule
-    from hddbench.loop import close_loop
-    from hddbench.predict import _augmented, noise_model
+    from hddbench.core.controller import HoldSchedule
+    from hddbench.core.loop import close_loop
     from hddbench.problems.nss_tf.limit import case_limit, limit_controller
+    from hddbench.problems.nss_tf.predict import _augmented, noise_model
 
     cfg = load_experiment(CONFIGS / "experiments" / "nss-v1-demo.yaml")
     timing = cfg.plants.timing
@@ -106,7 +106,7 @@ def test_high_gain_lqg_loops_to_1e_10(lqg_loops):
 
 def test_predictor_schur_route_matches_modal_route(monkeypatch):
     """The demo's loops (well conditioned) through both routes of the predictor."""
-    import hddbench.predict as predict
+    import hddbench.problems.nss_tf.predict as predict
     from hddbench.config import load_experiment
 
     cfg = load_experiment(CONFIGS / "experiments" / "nss-v1-demo.yaml").with_cases("0,13")

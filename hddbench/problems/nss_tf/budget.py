@@ -19,13 +19,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ...analysis import DiscreteResponse
-from ...controllers.base import Controller
-from ...disturbances import SOURCES
-from ...loop import ClosedLoop, close_loop
-from ...metrics import PERCENT_PER_TRACK
-from ...plots import plot_cumulative_budget
-from ...predict import (
+from ...core.analysis import DiscreteResponse
+from ...core.controller import Controller
+from ...core.loop import ClosedLoop, close_loop
+from ...core.metrics import PERCENT_PER_TRACK
+from ...core.plots import plot_cumulative_budget
+from ..nss_common.disturbances import SOURCES
+from .limit import case_limit
+from .predict import (
     NoiseModel,
     Prediction,
     RroModel,
@@ -33,7 +34,6 @@ from ...predict import (
     predict_experiment,
     rro_model,
 )
-from .limit import case_limit
 
 __all__ = [
     "BUDGET_FIGURES",

@@ -40,14 +40,14 @@ import numpy as np
 from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
-from ...controllers.base import Controller, HoldSchedule
+from ...core.controller import Controller, HoldSchedule
 from ...core.h2 import RHO_STEPS, H2Plant, H2Solution, h2_filter, rho_scale, solve_h2
+from ...core.loop import OpenPlant, open_plant
+from ...core.metrics import PERCENT_PER_TRACK
+from ...core.timing import Timing
 from ...errors import ConfigError
-from ...loop import OpenPlant, open_plant
-from ...metrics import PERCENT_PER_TRACK
-from ...plants import Plant
-from ...predict import NoiseModel, check_predictable, noise_model
-from ...timing import Timing
+from ..nss_common.plants import Plant
+from .predict import NoiseModel, check_predictable, noise_model
 
 __all__ = [
     "LIMIT_HOLDS",
