@@ -1,10 +1,13 @@
 # hddbench developer targets.  `make test` is the README's test command; `.ci/run` runs
-# `make install test check` on a clean clone.
+# `make install test test-slow check` on a clean clone.
 PYTHON ?= python
 HDDBENCH ?= hddbench
 PYTEST = $(PYTHON) -m pytest
+# pytest-xdist workers: one per core (`make test WORKERS=0` runs in this process alone)
+WORKERS ?= auto
+XDIST = $(if $(filter 0,$(WORKERS)),,-n $(WORKERS))
 
-.PHONY: install run test test-fast check bench
+.PHONY: install run test test-slow test-all test-fast check bench
 
 # An editable install compiles no bytecode; with PYTHONDONTWRITEBYTECODE=1 nothing ever would,
 # and every start would compile hddbench from source (about 0.25 s): compile it once here.
@@ -16,15 +19,25 @@ install:
 run: install
 	$(HDDBENCH) simulate configs/experiments/nss-v1-demo.yaml --force
 
-# pytest exit code 5 means "no tests collected": a broken suite here, so it fails loudly.
+# Every test not marked slow, on every core (pytest-xdist), then ruff and mypy; `make test-slow`
+# runs the long studies (marked slow), and .ci/run runs both.  pytest exit code 5 means "no
+# tests collected": a broken suite here, so it fails loudly.
 test:
-	@status=0; $(PYTEST) -q || status=$$?; \
+	@status=0; $(PYTEST) -q $(XDIST) -m "not slow" || status=$$?; \
 	if [ $$status -eq 5 ]; then echo "make test: pytest collected no tests (tests/ missing?)" >&2; fi; \
 	exit $$status
 	$(PYTHON) -m ruff check .
 	$(PYTHON) -m mypy hddbench
 
-# Everything not marked slow; an empty selection (exit code 5) is not an error here.
+# The long studies (predictor against 5-seed simulations, tuning end to end, memory peaks...).
+test-slow:
+	@status=0; $(PYTEST) -q $(XDIST) -m slow || status=$$?; \
+	if [ $$status -eq 5 ]; then echo "make test-slow: pytest collected no slow tests" >&2; fi; \
+	exit $$status
+
+test-all: test test-slow
+
+# Everything not marked slow, in this process (no workers): quick local runs with -k / -x.
 test-fast:
 	@status=0; $(PYTEST) -q -m "not slow" || status=$$?; \
 	if [ $$status -eq 5 ]; then echo "make test-fast: no fast tests selected"; status=0; fi; \

@@ -133,6 +133,7 @@ def openloop_run():
         return run_seek(cfg)
 
 
+@pytest.mark.slow  # 54 per-step reference loops of 5281 fast steps in Python
 def test_openloop_matches_independent_reference(openloop_run):
     """The toolbox demo: 18 models at 0 %, each example input, against a per-step loop."""
     out = openloop_run
