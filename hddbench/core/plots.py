@@ -230,11 +230,20 @@ def plot_histograms(path: Path | None, pes_pct: NDArray, nrpe_pct: NDArray, labe
     return _save(fig, path)
 
 
+def _joined(f: NDArray, curves: NDArray, skip: int) -> tuple[NDArray, NDArray]:
+    """Every curve but ``curves[skip]`` as one (x, y) pair, NaN between curves: drawn as one
+    artist (the same points, one draw call instead of one per case)."""
+    rows = [i for i in range(len(curves)) if i != skip]
+    x = np.tile(np.append(np.asarray(f, float), np.nan), len(rows))
+    y = np.concatenate([np.append(curves[i], np.nan) for i in rows]) if rows else x
+    return x, y
+
+
 def _case_lines(ax: Any, f: NDArray, curves: NDArray, nominal: int, labels: Sequence[str],
                 fn: Any, colour: str = "tab:blue", name: str = "") -> None:
-    for i, c in enumerate(curves):
-        if i != nominal:
-            ax.plot(f, fn(c), color="0.7", lw=0.5, zorder=1)
+    if len(curves) > 1:
+        x, y = _joined(f, fn(curves), nominal)
+        ax.plot(x, y, color="0.7", lw=0.5, zorder=1)
     ax.plot([], [], color="0.7", lw=0.5, label=f"{name}other cases ({len(curves) - 1})")
     ax.plot(f, fn(curves[nominal]), color=colour, lw=1.3, zorder=3,
             label=f"{name}{labels[nominal]}")
@@ -253,9 +262,8 @@ def plot_bode(path: Path | None, f: NDArray, open_loop: NDArray, labels: Sequenc
     a1.set_ylabel("|L| [dB]")
     # phase wrapped into [-360, 0): a phase crossover is where a curve crosses -180
     phase = np.remainder(np.degrees(np.angle(open_loop)), 360.0) - 360.0
-    for i in range(len(phase)):
-        if i != nominal:
-            a2.plot(f, phase[i], color="0.7", lw=0.5, ls="none", marker=".", ms=0.8)
+    if len(phase) > 1:
+        a2.plot(*_joined(f, phase, nominal), color="0.7", lw=0.5, ls="none", marker=".", ms=0.8)
     a2.plot(f, phase[nominal], color="tab:blue", ls="none", marker=".", ms=1.2)
     a2.axhline(-180.0, color="k", lw=0.6)
     a2.set_ylim(-360, 0)

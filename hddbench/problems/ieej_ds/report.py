@@ -37,10 +37,9 @@ _LOOP_HEADS = (
 
 
 def _plt() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """pyplot with hddbench's one backend set-up (:mod:`hddbench.core.plots`), loaded on the
+    first figure: importing this module draws nothing and loads no matplotlib."""
+    from ...core.plots import plt
 
     return plt
 

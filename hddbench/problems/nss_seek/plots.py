@@ -10,13 +10,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
+from numpy.typing import NDArray
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
+from ...core.plots import plt  # hddbench's one backend set-up (Agg)
 
 __all__ = ["plot_seek_control", "plot_seek_response", "plot_seek_residual",
            "plot_compare_seek"]

@@ -36,10 +36,8 @@ def _panels(table: SweepTable) -> tuple[tuple[str, str, tuple[float, float] | No
 
 
 def _pyplot():  # noqa: ANN202 - matplotlib module
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """pyplot with hddbench's one backend set-up (:mod:`hddbench.core.plots`)."""
+    from ...core.plots import plt
 
     return plt
 

@@ -59,10 +59,7 @@ def plot_trace(
     path: Path, trace: list[Evaluation], objective: Objective, constraints: list[Constraint]
 ) -> None:
     """``trace.png``: objective (feasible, infeasible, incumbent) and margins vs evaluations."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ...core.plots import plt  # hddbench's one backend set-up
 
     idx = np.array([e.index for e in trace])
     fig_v = np.array([e.figure for e in trace], float)
@@ -103,12 +100,8 @@ def plot_tradeoff(
     """``tradeoff.png``: the objective against each constraint's value over every stable
     evaluation, with the constraint's bound and the Pareto front (best objective for at least
     that constraint value): what a constraint costs when the target cannot be reached."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from ...core.metrics import METRICS
+    from ...core.plots import plt  # hddbench's one backend set-up
 
     n = max(len(constraints), 1)
     fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4.2), squeeze=False)
