@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -28,6 +29,8 @@ err_console = Console(stderr=True, emoji=False)
 
 F = TypeVar("F", bound=Callable[..., Any])
 _BLAS_LIMIT: list[Any] = []
+#: The thread-count variables of OpenBLAS, MKL and BLIS (each read when its library loads).
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
 
 
 @app.callback()
@@ -35,7 +38,10 @@ def _setup() -> None:
     """Benchmark runner for HDD track-following servo control."""
     # Every matrix of the loop is small (tens of states): one BLAS thread per worker is far
     # faster than BLAS threads competing for the cores (simulate.py runs its own workers).
-    import scipy.linalg  # noqa: F401  (load scipy's BLAS too, so the limit covers it)
+    # The BLAS libraries loaded already are limited here; one loaded later (scipy's, on its
+    # first import: not at all by a cached predict) reads the variables at load.
+    for var in BLAS_THREAD_VARIABLES:
+        os.environ[var] = "1"
     from threadpoolctl import threadpool_limits
 
     _BLAS_LIMIT.append(threadpool_limits(limits=1, user_api="blas"))

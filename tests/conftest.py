@@ -25,3 +25,18 @@ def demo_controller(nss_v1):
     from hddbench.controllers.baseline import nss_demo_controller
 
     return nss_demo_controller(nss_v1.timing.sample_time)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _user_cache_in_tmp(tmp_path_factory):
+    """The user cache (hddbench.user_cache) of this test session: a folder of pytest's, one per
+    xdist worker, so that no test writes to the user's own cache folder."""
+    import os
+
+    old = os.environ.get("HDDBENCH_CACHE_DIR")
+    os.environ["HDDBENCH_CACHE_DIR"] = str(tmp_path_factory.mktemp("user-cache"))
+    yield
+    if old is None:
+        os.environ.pop("HDDBENCH_CACHE_DIR", None)
+    else:
+        os.environ["HDDBENCH_CACHE_DIR"] = old

@@ -3,6 +3,7 @@ independent solvers."""
 
 from __future__ import annotations
 
+import sys
 import warnings
 from pathlib import Path
 
@@ -232,3 +233,74 @@ def test_other_problems_are_refused():
     """The predictor models the NSS track-following problem only: IEEJ is refused in words."""
     with pytest.raises(ConfigError, match="'ieej-ds' problem"):
         pr.predict_experiment(load_experiment(EXPERIMENTS / "ieej-ds-example.yaml"))
+
+
+# --------------------------------------------------------------- the loops in the user cache
+def _same_loops(a, b):
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        for f in ("F", "G", "H", "J", "grid"):
+            u, v = getattr(x, f), getattr(y, f)
+            assert u.dtype == v.dtype and u.shape == v.shape and u.tobytes() == v.tobytes(), f
+        assert (x.hold_segments, x.label, x.monitors, x.grid_inputs) == (
+            y.hold_segments, y.label, y.monitors, y.grid_inputs)
+
+
+def test_cached_loops_are_the_designed_loops_bit_for_bit(tmp_path, monkeypatch):
+    """A second predict of the same config reads its loops from the user cache: the same bits,
+    the same figures; the entry lives in the cache folder, not beside the inputs."""
+    from hddbench.user_cache import entry_path
+
+    monkeypatch.setenv("HDDBENCH_CACHE_DIR", str(tmp_path / "cache"))
+    cfg = load_experiment(EXPERIMENTS / "nss-v1-demo.yaml").with_cases("m01,m05")
+    _, direct = _loops(cfg)
+    entry = entry_path(pr.LOOPS_CACHE, cfg.hash)
+    assert not entry.exists()
+    first = pr.designed_loops(cfg)  # designed, closed and stored
+    assert entry.is_file() and entry.parent == tmp_path / "cache"
+    calls = []
+    monkeypatch.setattr("hddbench.problems.nss_tf.run.design_controller",
+                        lambda *a: calls.append(a))
+    second = pr.designed_loops(cfg)  # read back: no design
+    assert calls == []
+    _same_loops(first, direct)
+    _same_loops(second, direct)
+    a = pr.predict_experiment(cfg, loops=direct).metrics
+    b = pr.predict_experiment(cfg).metrics
+    assert a == b
+    assert not list((EXPERIMENTS).glob("*.npz"))
+
+
+def test_stale_or_corrupt_cache_entries_are_never_used(tmp_path, monkeypatch):
+    """Another version (or other package files) is another entry; an unreadable entry is
+    designed again and rewritten whole."""
+    import hddbench
+    from hddbench import user_cache
+
+    monkeypatch.setenv("HDDBENCH_CACHE_DIR", str(tmp_path / "cache"))
+    cfg = load_experiment(EXPERIMENTS / "nss-v1-demo.yaml").with_cases("m01")
+    _, direct = _loops(cfg)
+    entry = user_cache.entry_path(pr.LOOPS_CACHE, cfg.hash)
+    monkeypatch.setattr(hddbench, "__version__", "0.0.0-other", raising=False)
+    assert user_cache.entry_path(pr.LOOPS_CACHE, cfg.hash) != entry
+    monkeypatch.undo()
+    monkeypatch.setenv("HDDBENCH_CACHE_DIR", str(tmp_path / "cache"))
+    other = load_experiment(EXPERIMENTS / "cra-k1.yaml").with_cases("m01")
+    assert user_cache.entry_path(pr.LOOPS_CACHE, other.hash) != entry
+    entry.parent.mkdir(parents=True)
+    for garbage in (b"", b"not a zip", b"PK\x03\x04truncated"):
+        entry.write_bytes(garbage)
+        _same_loops(pr.designed_loops(cfg), direct)
+        assert user_cache.load_arrays(pr.LOOPS_CACHE, cfg.hash, ("count",)) is not None
+    assert sorted(p.name for p in entry.parent.iterdir()) == [entry.name]  # no temporaries
+
+
+def test_cache_folder_is_the_users(monkeypatch, tmp_path):
+    from hddbench.user_cache import cache_dir
+
+    monkeypatch.delenv("HDDBENCH_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    if sys.platform.startswith("linux"):
+        assert cache_dir() == tmp_path / "xdg" / "hddbench"
+    monkeypatch.setenv("HDDBENCH_CACHE_DIR", str(tmp_path / "mine"))
+    assert cache_dir() == tmp_path / "mine"

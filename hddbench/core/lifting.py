@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import expm
 
 __all__ = [
     "cell_exponential",
@@ -43,6 +42,8 @@ def cell_exponential(
     M = np.zeros((n + m, n + m))
     M[:n, :n] = A
     M[:n, n:] = B
+    from scipy.linalg import expm  # deferred: a loop read from a cache loads no scipy
+
     E = expm(M * tau)
     return E[:n, :n], E[:n, n:]
 
@@ -291,6 +292,8 @@ def cell_cost_gram(
     H[:N, :N] = -Abar.T
     H[:N, N:] = Cbar.T @ Cbar
     H[N:, N:] = Abar
+    from scipy.linalg import expm  # deferred: a loop read from a cache loads no scipy
+
     F = expm(H * tau)
     Q = F[N:, N:].T @ F[:N, N:]
     return 0.5 * (Q + Q.T)

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -299,6 +300,28 @@ class ClosedLoop:
     def order(self) -> int:
         """Number of loop states."""
         return int(self.F.shape[0])
+
+    def as_arrays(self, prefix: str = "") -> dict[str, NDArray]:
+        """Every field as arrays named ``prefix + field`` (no pickles; :meth:`from_arrays`)."""
+        return {
+            f"{prefix}F": self.F, f"{prefix}G": self.G, f"{prefix}H": self.H,
+            f"{prefix}J": self.J, f"{prefix}grid": self.grid,
+            f"{prefix}hold_segments": np.array(self.hold_segments),
+            f"{prefix}grid_inputs": np.array(self.grid_inputs),
+            f"{prefix}label": np.array(self.label),
+            f"{prefix}monitors": np.array(self.monitors, dtype=str),
+        }
+
+    @classmethod
+    def from_arrays(cls, d: Any, prefix: str = "") -> ClosedLoop:
+        """The loop :meth:`as_arrays` wrote (the same bits)."""
+        return cls(
+            np.asarray(d[f"{prefix}F"]), np.asarray(d[f"{prefix}G"]),
+            np.asarray(d[f"{prefix}H"]), np.asarray(d[f"{prefix}J"]),
+            int(d[f"{prefix}hold_segments"]), np.asarray(d[f"{prefix}grid"]),
+            str(d[f"{prefix}label"]), tuple(str(m) for m in d[f"{prefix}monitors"]),
+            int(d[f"{prefix}grid_inputs"]),
+        )
 
     @cached_property
     def spectral_radius(self) -> float:

@@ -89,10 +89,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import block_diag
 
 from ...core.loop import ClosedLoop
-from ...core.lyapunov import solve_stein
 from ...core.metrics import PERCENT_PER_TRACK, evaluation_start
 from ...core.timing import Timing
 from ...errors import ConfigError
@@ -212,6 +210,18 @@ class Window:
         return np.bincount(k, minlength=self.sectors).astype(float)
 
 
+def _block_diag(blocks: Sequence[NDArray]) -> NDArray[np.float64]:
+    """The blocks on the diagonal of a zero matrix (``scipy.linalg.block_diag`` of 2-D
+    float arrays; numpy alone, so that a cached prediction loads no scipy)."""
+    rows, cols = sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks)
+    out = np.zeros((rows, cols))
+    r = c = 0
+    for b in blocks:
+        out[r : r + b.shape[0], c : c + b.shape[1]] = b
+        r, c = r + b.shape[0], c + b.shape[1]
+    return out
+
+
 def noise_model(spec: DisturbanceSpec, timing: Timing) -> NoiseModel:
     """White-noise model of a generated disturbance set (module docstring, step 1)."""
     Ts = timing.sample_time
@@ -219,8 +229,8 @@ def noise_model(spec: DisturbanceSpec, timing: Timing) -> NoiseModel:
     gain = spec.flutter.gain
     blocks = [_second_order_ss(*flutter_filter(mode, Ts), gain) for mode in spec.flutter_modes]
     if blocks:
-        Af = block_diag(*[m[0] for m in blocks])
-        Bf = block_diag(*[m[1] for m in blocks])
+        Af = _block_diag([m[0] for m in blocks])
+        Bf = _block_diag([m[1] for m in blocks])
         Cf = np.hstack([m[2] for m in blocks])
         Df = np.hstack([m[3] for m in blocks])
     else:
@@ -383,7 +393,10 @@ def _schur_one(
     (:func:`hddbench.core.lyapunov.solve_stein`: 1e-12 relative on high-gain LQG loops, where
     scipy's bilinear route gives 1e-6).
     """
+    # only this fallback route needs scipy (via the analysis and Stein modules): a prediction
+    # of well-conditioned loops, e.g. from cached loops, loads none
     from ...core.analysis import DiscreteResponse
+    from ...core.lyapunov import solve_stein
 
     Bw = B[:, :nv]
     P = solve_stein(A, Bw @ Bw.T)
@@ -661,6 +674,36 @@ def check_predictable(cfg: Any, command: str) -> None:
             "disturbances",
         )
 
+#: The user-cache kind of a config's closed loops (:mod:`hddbench.user_cache`).
+LOOPS_CACHE = "predict-loops"
+
+
+def designed_loops(cfg: Any) -> list[ClosedLoop]:
+    """The closed loops of every case of ``cfg`` under its designed controller, reused from the
+    user cache when the same config (hash), hddbench version and package files made them
+    before (:mod:`hddbench.user_cache`); otherwise designed, closed and stored.  A cached loop
+    is the stored one bit for bit."""
+    from ...core.loop import close_loop
+    from ...user_cache import load_arrays, store_arrays
+    from .run import design_controller
+
+    key = cfg.hash
+    hit = load_arrays(LOOPS_CACHE, key, ("count",))
+    if hit is not None:
+        try:
+            return [ClosedLoop.from_arrays(hit, f"{i}_") for i in range(int(hit["count"]))]
+        except (KeyError, ValueError, TypeError):
+            pass  # an entry of another layout: designed again and rewritten below
+    ctrl = design_controller(cfg.controller, cfg.plants)
+    loops = [close_loop(p, ctrl, cfg.plants.timing, cfg.simulation.intersample_points)
+             for p in cfg.plants]
+    arrays: dict[str, NDArray] = {"count": np.array(len(loops))}
+    for i, lp in enumerate(loops):
+        arrays.update(lp.as_arrays(f"{i}_"))
+    store_arrays(LOOPS_CACHE, key, arrays)
+    return loops
+
+
 def predict_experiment(
     cfg: Any,
     *,
@@ -681,16 +724,17 @@ def predict_experiment(
     """
     from ...core.loop import close_loop
     from ...core.metrics import METRICS, summarise
-    from .run import case_info, design_controller
+    from .run import case_info
 
     if phases not in PHASES:
         raise ConfigError(f"unknown phases '{phases}' (allowed: {', '.join(PHASES)})", "--phases")
     check_predictable(cfg, "predict")
     timing = cfg.plants.timing
     sim = cfg.simulation
-    if loops is None:
-        ctrl = controller or design_controller(cfg.controller, cfg.plants)
-        loops = [close_loop(p, ctrl, timing, sim.intersample_points) for p in cfg.plants]
+    if loops is None and controller is None:
+        loops = designed_loops(cfg)
+    elif loops is None:
+        loops = [close_loop(p, controller, timing, sim.intersample_points) for p in cfg.plants]
     t0 = time.perf_counter()
     spec = cfg.disturbances.to_spec()
     seeds = range(sim.seed, sim.seed + sim.seeds)
