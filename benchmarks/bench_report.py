@@ -15,7 +15,7 @@ is reported. The target (issue 24) is a CPU ratio of at most 2 for every example
 own time) of the report run of that example, in a fresh process.
 
     python benchmarks/bench_report.py [--repeats 2] [--only nss-v1-demo,ieej-ds-example]
-                                      [--profile ieej-ds-example] [--keep DIR]
+                                      [--profile ieej-ds-example] [--keep DIR] [--tree DIR]
 """
 
 from __future__ import annotations
@@ -47,9 +47,12 @@ def children_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
+TREE = ROOT  # the source tree whose hddbench runs (--tree)
+
+
 def timed(cmd: list[str]) -> tuple[float, float]:
     """(CPU seconds, wall seconds) of one command run to its end (a failure stops the benchmark)."""
-    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(ROOT))
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(TREE))
     cpu0, t0 = children_cpu(), time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
     wall, cpu = time.perf_counter() - t0, children_cpu() - cpu0
@@ -83,12 +86,17 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--only", default="", help="comma-separated example names (default: all)")
     ap.add_argument("--profile", default="", help="profile the report run of this example")
+    ap.add_argument("--tree", default="", help="run the hddbench of this source tree (e.g. an "
+                    "export of main, for a before/after table); default: this one")
     ap.add_argument("--keep", default="", help="write the run folders under this folder "
                     "(kept, e.g. to compare stored arrays before and after a change)")
     args = ap.parse_args()
     names = [n for n in args.only.split(",") if n] or EXAMPLES
-    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "hddbench")],
+    global TREE
+    TREE = Path(args.tree).resolve() if args.tree else ROOT
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(TREE / "hddbench")],
                    check=True, capture_output=True)
+    print(f"hddbench of {TREE}")
     print(f"load average: {' '.join(f'{x:.2f}' for x in os.getloadavg())}; "
           f"{args.repeats} repeats, minimum reported")
     header = (f"{'experiment':28s} {'cpu no-rep':>10s} {'cpu report':>10s} {'ratio':>6s}"
