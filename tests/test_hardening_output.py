@@ -313,7 +313,8 @@ def test_two_concurrent_runs_to_one_out(tmp_path, force):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "hddbench", "simulate", str(exp), "--out", str(out), *SHORT]
     cmd += ["--force"] if force else []
-    env = {**os.environ, "PYTHONPATH": str(REPO), "MPLBACKEND": "Agg"}
+    # wide enough that "wrote <out>" is one line however deep pytest's (xdist's) tmp folder is
+    env = {**os.environ, "PYTHONPATH": str(REPO), "MPLBACKEND": "Agg", "COLUMNS": "1000"}
     procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                               cwd=tmp_path, env=env) for _ in range(2)]
     results = [(p.wait(timeout=300), *p.communicate()) for p in procs]
