@@ -15,8 +15,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .cells import cell
+from .cells import UNSTABLE, cell, stable_cell, unstable_headline
 from .errors import ConfigError
+from .tables import Column, DataTable
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import ControllerSpec, RunConfig
@@ -35,6 +36,7 @@ __all__ = [
     "load_plant_set",
     "controller_record",
     "metrics_table",
+    "metrics_data",
     "TABLE_COLUMNS",
 ]
 
@@ -352,28 +354,44 @@ def metrics_table(
     Returns
     -------
     rich.table.Table
-        The table ``hddbench simulate`` prints and :meth:`Run.table` renders as text.
+        The table ``hddbench simulate`` prints and :meth:`Run.table` renders as text; an
+        unstable case reads ``UNSTABLE`` (in red).
     """
-    from rich.table import Table
+    return metrics_data(metrics, title, columns).rich()
 
+
+def metrics_data(
+    metrics: dict[str, Any], title: str, columns: Sequence[str] | None = None
+) -> DataTable:
+    """The table of :func:`metrics_table` as data (for ``--format csv|json|md``).
+
+    Rows: every case (``case``, ``stable``, the figures), then ``mean`` and ``worst`` over the
+    stable cases (their ``stable`` cell counts them, e.g. ``15/30``).  ``lead`` is
+    :func:`hddbench.cells.unstable_headline` when a case is unstable, a note lists those cases.
+    """
     figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
     shown = (TABLE_COLUMNS if figures is None
              else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures])
     if columns is not None:
         shown = [(k, h) for k, h in shown if k in columns]
     caption = "all figures in %TP" if figures is None else None
-    t = Table(title=title, caption=caption)
-    t.add_column("case")
-    t.add_column("stable")
-    for _, head in shown:
-        t.add_column(head, justify="right")
     cols = [k for k, _ in shown]
-    for c in metrics["cases"]:
-        t.add_row(c["label"], _fmt(c["stable"]), *(_fmt(c.get(k)) for k in cols))
     s = metrics["summary"]
-    t.add_section()
-    t.add_row("mean", "", *(_fmt(s["mean"].get(k)) for k in cols))
-    t.add_row("worst", "", *(_fmt(s["worst"].get(k)) for k in cols))
+    n_cases = len(metrics["cases"])
+    n_bad = len(s.get("unstable_cases") or [])
+    t = DataTable(title, [Column("case", "case", right=False),
+                          Column("stable", "stable", right=False, show=stable_cell),
+                          *(Column(k, h, show=_fmt) for k, h in shown)], caption=caption)
+    for c in metrics["cases"]:
+        t.add([c["label"], c["stable"], *(c.get(k) for k in cols)],
+              style="red" if c["stable"] is False else None)
+    t.sections.add(len(t.rows))
+    over = f"{n_cases - n_bad}/{n_cases}"
+    t.add(["mean", over, *(s["mean"].get(k) for k in cols)])
+    t.add(["worst", over, *(s["worst"].get(k) for k in cols)])
+    t.lead = unstable_headline(n_bad, n_cases)
+    if n_bad:
+        t.notes.append(f"{UNSTABLE}: " + ", ".join(s["unstable_cases"]))
     return t
 
 

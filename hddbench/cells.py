@@ -42,3 +42,28 @@ def cell(
             return f"{v:.3e}"
         return f"{v:.{digits}{style}}"
     return str(v)
+
+
+#: How every table and figure labels a case whose closed loop is not stable.
+UNSTABLE = "UNSTABLE"
+
+
+def stable_cell(stable: Any) -> str:
+    """The ``stable`` column of a case: ``yes``, ``UNSTABLE`` or ``-`` (not known); text (a
+    count such as ``15/30``) as it is."""
+    if stable is None:
+        return "-"
+    if isinstance(stable, str):
+        return stable
+    return "yes" if stable else UNSTABLE
+
+
+def unstable_headline(unstable: int, cases: int) -> str | None:
+    """The line a summary leads with when cases are unstable, e.g. ``16/30 cases UNSTABLE
+    (mean and worst are over the 14 stable cases)``; None when every case is stable."""
+    if not unstable:
+        return None
+    stable = cases - unstable
+    over = (f"mean and worst are over the {stable} stable case{'s' if stable != 1 else ''}"
+            if stable else "no stable case: no mean or worst")
+    return f"{unstable}/{cases} case{'s' if cases != 1 else ''} {UNSTABLE} ({over})"

@@ -14,7 +14,10 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
+from .cells import UNSTABLE, cell
 from .cli_errors import PASS_THROUGH, OneLineErrorGroup, report_error
+from .errors import EXIT_REGRESSION
+from .tables import Column, DataTable, check_format, parse_cell, render
 
 app = typer.Typer(
     cls=OneLineErrorGroup,
@@ -30,6 +33,18 @@ F = TypeVar("F", bound=Callable[..., Any])
 _BLAS_LIMIT: list[Any] = []
 
 
+#: Width of a console that is not a terminal (a log, a file, a pipe): wide enough that no
+#: table is ever cut or wrapped (rich would otherwise assume 80 columns).
+LOG_WIDTH = 100_000
+
+
+def widen_for_logs(*consoles: Console) -> None:
+    """Give every console that does not write to a terminal :data:`LOG_WIDTH` columns."""
+    for c in consoles:
+        if not c.is_terminal:
+            c.width = LOG_WIDTH
+
+
 @app.callback()
 def _setup() -> None:
     """Benchmark runner for HDD track-following servo control."""
@@ -39,6 +54,7 @@ def _setup() -> None:
     from threadpoolctl import threadpool_limits
 
     _BLAS_LIMIT.append(threadpool_limits(limits=1, user_api="blas"))
+    widen_for_logs(console, err_console)
 
 
 def user_errors(fn: F) -> F:
@@ -57,19 +73,51 @@ def user_errors(fn: F) -> F:
 
 
 def print_metrics_table(
-    metrics: dict[str, Any], title: str, cols: tuple[str, ...] | None = None
+    metrics: dict[str, Any], title: str, cols: tuple[str, ...] | None = None,
+    fmt: str = "table",
 ) -> None:
-    """Cases, mean and worst as a table (the table of :meth:`hddbench.Run.table`; ``cols``:
-    which figures, default all)."""
-    from .api import metrics_table
+    """Cases, mean and worst in ``fmt`` (the table of :meth:`hddbench.Run.table`; ``cols``:
+    which figures, default all), led by the count of unstable cases.
 
-    console.print(metrics_table(metrics, title, cols))
-    s = metrics["summary"]
-    if s["unstable_cases"]:
+    With ``--format csv`` the lead line and the list of unstable cases go to stderr, so that
+    stdout is CSV alone; ``json`` carries them (``lead``, ``notes``).
+    """
+    from .api import metrics_data
+
+    t = metrics_data(metrics, title, cols)
+    notes, t.notes = t.notes, ([] if fmt != "json" else t.notes)
+    lead = t.lead
+    if fmt == "csv":
+        t.lead = None
+    render([t], fmt, console)
+    if fmt == "csv" and lead:
+        err_console.print(lead, style="bold red", highlight=False, markup=False, soft_wrap=True)
+    if fmt != "json":
+        for note in notes:
+            err_console.print(note, style="bold red", highlight=False, markup=False,
+                              soft_wrap=True)
+
+
+def _info(fmt: str) -> Console:
+    """Where a command's informational lines go: stdout for tables, else stderr (so that
+    stdout holds the CSV, JSON or Markdown alone)."""
+    return console if fmt == "table" else err_console
+
+
+def fail_on_unstable(flag: bool, unstable: list[str], cases: int) -> None:
+    """``--fail-on-unstable``: exit 1 (after everything is written) when a case is unstable."""
+    if flag and unstable:
         err_console.print(
-            f"[bold red]unstable on {len(s['unstable_cases'])} case(s):[/] "
-            + ", ".join(s["unstable_cases"])
-        )
+            f"--fail-on-unstable: {len(unstable)}/{cases} cases {UNSTABLE}: exit 1",
+            style="bold red", highlight=False, markup=False, soft_wrap=True)
+        raise typer.Exit(EXIT_REGRESSION)
+
+
+_FORMAT = typer.Option("table", "--format", help="table | csv | json | md (stdout)",
+                       callback=lambda v: check_format(v))
+_FAIL_ON_UNSTABLE = typer.Option(
+    False, "--fail-on-unstable", help="exit 1 when any case is unstable (for CI); the run is "
+    "still written")
 
 
 def _progress_bar() -> Progress:
@@ -128,6 +176,8 @@ def simulate(
         None, "--max-memory", help="refuse runs estimated above this (e.g. 4GiB; default: half "
         "the RAM)"
     ),
+    fmt: str = _FORMAT,
+    fail_unstable: bool = _FAIL_ON_UNSTABLE,
 ) -> None:
     """Simulate an experiment on all its cases and seeds; write metrics and PES to a run folder.
 
@@ -139,9 +189,11 @@ def simulate(
     if is_seek_experiment(experiment):  # task: seek (hddbench.seek)
         from .seek.command import simulate_seek_command
 
-        simulate_seek_command(experiment, out=out, revolutions=revolutions, seeds=seeds,
-                              cases=cases, force=force, report=report, console=console,
-                              err_console=err_console)
+        metrics = simulate_seek_command(
+            experiment, out=out, revolutions=revolutions, seeds=seeds, cases=cases,
+            force=force, report=report, console=console, err_console=err_console, fmt=fmt)
+        fail_on_unstable(fail_unstable, metrics["summary"]["unstable_cases"],
+                         len({r["case"] for r in metrics["cases"]}))
         return
     from . import api
     from .config import load_experiment
@@ -169,8 +221,11 @@ def simulate(
         result.metrics,
         f"{cfg.name} ({cfg.simulation.revolutions} revolutions, "
         f"{cfg.simulation.seeds} seed(s), {result.elapsed_s:.2f} s)",
+        fmt=fmt,
     )
-    console.print(f"wrote {out_dir}")
+    _info(fmt).print(f"wrote {out_dir}")
+    fail_on_unstable(fail_unstable, result.metrics["summary"]["unstable_cases"],
+                     len(result.metrics["cases"]))
 
 
 @app.command()
@@ -184,6 +239,8 @@ def predict(
         "seeds", "--phases", help="RRO phases: seeds (those the run's seeds draw) | random"
     ),
     json_out: Path | None = typer.Option(None, "--json", help="also write the figures here"),
+    fmt: str = _FORMAT,
+    fail_unstable: bool = _FAIL_ON_UNSTABLE,
 ) -> None:
     """Expected NRPE 3σ, RPEpp, PES 3σ and position 3σ of every case, without simulating."""
     from .config import load_experiment
@@ -199,13 +256,16 @@ def predict(
         f"{'of seeds ' + str(pred.metrics['seeds']) if phases == 'seeds' else 'random'}, "
         f"{pred.elapsed_s * 1e3:.0f} ms)",
         PREDICTED_METRICS,
+        fmt=fmt,
     )
     if json_out is not None:
         from .results import write_json
 
         json_out.parent.mkdir(parents=True, exist_ok=True)
         write_json(json_out, pred.metrics)
-        console.print(f"wrote {json_out}")
+        _info(fmt).print(f"wrote {json_out}")
+    fail_on_unstable(fail_unstable, pred.metrics["summary"]["unstable_cases"],
+                     len(pred.metrics["cases"]))
 
 
 @app.command()
@@ -326,6 +386,11 @@ _CHECK_TOLS = typer.Option(
     None, "--metric-tolerances", help="YAML: metric -> rtol, or metric -> {rtol, atol}"
 )
 _CHECK_UPDATE = typer.Option(False, "--update", help="rewrite the baseline(s) from this run")
+_CHECK_DESIGN = typer.Option(
+    False, "--against-design", help="RUN_DIR is of another config (a changed design): judge it "
+    "against --baseline figure by figure, better / worse within each tolerance")
+_CHECK_JUNIT = typer.Option(
+    None, "--junit", help="also write a JUnit XML file here (one test case per figure)")
 
 
 @app.command()
@@ -360,11 +425,17 @@ def check(
     atol: float = _CHECK_ATOL,
     metric_tolerances: Path | None = _CHECK_TOLS,
     update: bool = _CHECK_UPDATE,
+    against_design: bool = _CHECK_DESIGN,
+    fmt: str = _FORMAT,
+    junit: Path | None = _CHECK_JUNIT,
 ) -> None:
     """Judge a run against its baseline: exit 0 within tolerance, 1 on regression, 2 unusable.
 
     Lower is better for error figures, higher for margins (as hddbench.metrics declares).
+    With --against-design a run of a changed design is judged against another config's
+    baseline: exit 1 when a figure got worse.
     """
+    from .check_output import print_check, write_junit
     from .errors import ConfigError
     from .regress import (
         check_experiment,
@@ -382,24 +453,37 @@ def check(
             "<baselines>/<experiment name>.json",
             "--baseline",
         )
+    if against_design and (baseline_file is None or run_dir is None or update):
+        raise ConfigError("--against-design judges one RUN_DIR against an explicit --baseline "
+                          "FILE (and does not --update it)", "--against-design")
     tols = load_tolerances(metric_tolerances, rtol, atol)
     if run_dir is not None:
-        outcome = check_run(run_dir, baseline_file, tols, update=update, baselines_dir=baselines)
-        _print_outcome(outcome, full=True)
-        raise typer.Exit(outcome.exit_code)
-    outcomes = []
-    for exp in ci_experiments(all_dir):  # type: ignore[arg-type]
-        outcome = check_experiment(exp, baselines, tols, update=update)
-        _print_outcome(outcome, full=False)
-        outcomes.append(outcome)
-    code = overall_exit_code(outcomes)
-    verdicts = {
-        0: "[green]all within tolerance[/]",
-        1: "[bold red]REGRESSION[/]",
-        2: "[bold red]cannot judge (unusable input)[/]",
-        3: "[bold red]internal error (see the message above)[/]",
-    }
-    console.print(f"check --all: {len(outcomes)} experiment(s): {verdicts[code]}")
+        outcome = check_run(run_dir, baseline_file, tols, update=update, baselines_dir=baselines,
+                            against_design=against_design)
+        outcomes = [outcome]
+        if fmt == "table":
+            _print_outcome(outcome, full=True)
+        code = outcome.exit_code
+    else:
+        outcomes = []
+        for exp in ci_experiments(all_dir):  # type: ignore[arg-type]
+            outcome = check_experiment(exp, baselines, tols, update=update)
+            if fmt == "table":
+                _print_outcome(outcome, full=False)
+            outcomes.append(outcome)
+        code = overall_exit_code(outcomes)
+        verdicts = {
+            0: "[green]all within tolerance[/]",
+            1: "[bold red]REGRESSION[/]",
+            2: "[bold red]cannot judge (unusable input)[/]",
+            3: "[bold red]internal error (see the message above)[/]",
+        }
+        _info(fmt).print(f"check --all: {len(outcomes)} experiment(s): {verdicts[code]}")
+    if fmt != "table":
+        print_check(outcomes, fmt, code, console, err_console)
+    if junit is not None:
+        write_junit(junit, outcomes)
+        _info(fmt).print(f"wrote {junit}", highlight=False, markup=False, soft_wrap=True)
     raise typer.Exit(code)
 
 
@@ -452,7 +536,7 @@ def _print_outcome(outcome: Any, full: bool) -> None:
                 _sig(f.run, 5),
                 _pct(f),
                 _sig(f.allowed, 3),
-                f.status,
+                cmp.verdict(f.status),
             )
         console.print(summ)
         by_case: dict[str, list[Any]] = {}
@@ -461,17 +545,21 @@ def _print_outcome(outcome: Any, full: bool) -> None:
         shown = [c for c, s in cmp.case_status.items() if full or s != "same"]
         if shown:
             t = Table(title=f"{name}: per case" + ("" if full else " (cases not 'same')"))
-            for head in ("case", "verdict", "regressed", "improved", "largest regression"):
-                t.add_column(head, justify="right" if head in ("regressed", "improved") else "left")
+            worse, better, largest = (("worse", "better", "largest worsening")
+                                      if cmp.against_design
+                                      else ("regressed", "improved", "largest regression"))
+            for head in ("case", "verdict", worse, better, largest):
+                t.add_column(head, justify="right" if head in (worse, better) else "left")
             for case in shown:
                 figs = by_case.get(case, [])
                 status = cmp.case_status[case]
                 style = _STATUS_STYLE.get(status, "")
                 bad = [f for f in figs if f.status == "regressed"]
                 worst = max(bad, key=lambda f: abs(f.relative_change or 0.0), default=None)
+                shown_status = cmp.verdict(status)
                 t.add_row(
                     escape(case),
-                    f"[{style}]{status}[/]" if style else status,
+                    f"[{style}]{shown_status}[/]" if style else shown_status,
                     str(len(bad)),
                     str(sum(f.status == "improved" for f in figs)),
                     f"{worst.metric} {_pct(worst)}" if worst is not None else "",
@@ -490,7 +578,7 @@ def _print_outcome(outcome: Any, full: bool) -> None:
     assert cmp is not None
     for line in cmp.regressions:
         console.print(
-            f"REGRESSION {name}: {line}",
+            f"{'WORSE' if cmp.against_design else 'REGRESSION'} {name}: {line}",
             style="bold red",
             highlight=False,
             markup=False,
@@ -504,11 +592,22 @@ def _print_outcome(outcome: Any, full: bool) -> None:
             markup=False,
             soft_wrap=True,
         )
-    verdict = {
-        0: f"OK, {len(cmp.figures)} figures within tolerance",
-        1: f"REGRESSED ({len(cmp.regressions)} regression(s))",
-        2: f"CANNOT JUDGE {len(cmp.undecided)} figure(s)",
-    }[cmp.exit_code]
+    if cmp.against_design:
+        n_better = sum(f.status == "improved" for f in cmp.figures)
+        n_worse = sum(f.status == "regressed" for f in cmp.figures)
+        verdict = {
+            0: f"changed design: no figure worse ({n_better} better, "
+               f"{len(cmp.figures) - n_better} the same within tolerance)",
+            1: f"changed design: WORSE ({n_worse} figure(s) worse, {n_better} better; "
+               f"{len(cmp.regressions)} regression(s))",
+            2: f"CANNOT JUDGE {len(cmp.undecided)} figure(s)",
+        }[cmp.exit_code]
+    else:
+        verdict = {
+            0: f"OK, {len(cmp.figures)} figures within tolerance",
+            1: f"REGRESSED ({len(cmp.regressions)} regression(s))",
+            2: f"CANNOT JUDGE {len(cmp.undecided)} figure(s)",
+        }[cmp.exit_code]
     console.print(
         f"{name}: {verdict} of {outcome.baseline_path}",
         highlight=False,
@@ -627,18 +726,42 @@ def compare(
     run_dirs: list[Path] = typer.Argument(..., help="run folders to compare"),
     out: Path = typer.Option(Path("results/compare"), "--out", help="output folder"),
     force: bool = typer.Option(False, "--force", help="replace an existing output folder"),
+    fmt: str = _FORMAT,
 ) -> None:
-    """One table (compare.md, compare.csv) and overlay plots for several runs."""
+    """One table (compare.md, compare.csv) and overlay plots for several runs; the table on
+    stdout (--format); a warning when the runs differ in revolutions, seeds or cases."""
+    from .report import compare_runs, run_differences
     from .seek.report import is_seek_run
 
+    for line in run_differences(run_dirs):
+        err_console.print(f"warning: {line}", style="yellow", highlight=False, markup=False,
+                          soft_wrap=True)
     if run_dirs and is_seek_run(run_dirs[0]):
         from .seek.report import compare_seek_runs
 
-        console.print(f"wrote {compare_seek_runs(run_dirs, out, force)}")
-        return
-    from .report import compare_runs
+        written = compare_seek_runs(run_dirs, out, force)
+    else:
+        written = compare_runs(run_dirs, out, force)
+    render([compare_table(written.parent / "compare.csv")], fmt, console)
+    _info(fmt).print(f"wrote {written}")
 
-    console.print(f"wrote {compare_runs(run_dirs, out, force)}")
+
+def compare_table(path: Path) -> DataTable:
+    """``compare.csv`` as a table (numbers to 4 significant digits in the table and Markdown,
+    exact in CSV and JSON)."""
+    import csv
+
+    with path.open(newline="") as fh:
+        rows = list(csv.reader(fh))
+    head, body = rows[0], [[parse_cell(v) for v in r] for r in rows[1:]]
+    numeric = [all(isinstance(r[i], int | float) or r[i] is None for r in body)
+               for i in range(len(head))]
+    t = DataTable(f"hddbench compare ({path.parent})",
+                  [Column(h, h, right=numeric[i], show=lambda v: cell(v, 4, style="g"))
+                   for i, h in enumerate(head)])
+    for r in body:
+        t.add(r)
+    return t
 
 
 def main() -> None:  # pragma: no cover

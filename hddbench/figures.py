@@ -85,14 +85,16 @@ def all_figures(run: Run) -> dict[str, Any]:
 
 
 def _one(run: Run, name: str) -> Any:
-    from .report import figures
+    from .report import figures, undrawn_figures
 
-    got = figures(run_data(run), only=name)
+    data = run_data(run)
+    got = figures(data, only=name)
     if not got:
+        undrawn = dict(undrawn_figures(data))
         why = {
             "hold_function": "the controller has a single-rate hold",
             "generalized_hold": "the controller is not a sampled-data H-inf design",
-        }.get(name, "the nominal case is unstable")
+        }.get(name) or undrawn.get(f"{name}.png", "it does not apply")
         raise ConfigError(f"no '{name}' figure for this run: {why}", "hddbench.figures", name)
     return got[0][2]
 

@@ -20,6 +20,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
+from .cells import UNSTABLE  # noqa: E402
+
 __all__ = [
     "plot_pes_time",
     "plot_psd",
@@ -199,32 +201,46 @@ def plot_histograms(path: Path | None, pes_pct: NDArray, nrpe_pct: NDArray, labe
 
 
 def _case_lines(ax: Any, f: NDArray, curves: NDArray, nominal: int, labels: Sequence[str],
-                fn: Any, colour: str = "tab:blue", name: str = "") -> None:
+                fn: Any, colour: str = "tab:blue", name: str = "",
+                stable: Sequence[bool] | None = None) -> None:
+    """Every case grey, the unstable ones red dashed (labelled UNSTABLE), the nominal on top."""
+    ok = [True] * len(curves) if stable is None else [bool(x) for x in stable]
     for i, c in enumerate(curves):
         if i != nominal:
-            ax.plot(f, fn(c), color="0.7", lw=0.5, zorder=1)
-    ax.plot([], [], color="0.7", lw=0.5, label=f"{name}other cases ({len(curves) - 1})")
-    ax.plot(f, fn(curves[nominal]), color=colour, lw=1.3, zorder=3,
-            label=f"{name}{labels[nominal]}")
+            ax.plot(f, fn(c), color="0.7" if ok[i] else "tab:red", lw=0.5,
+                    ls="-" if ok[i] else "--", zorder=1 if ok[i] else 2)
+    n_ok = sum(ok[i] for i in range(len(curves)) if i != nominal)
+    n_bad = len(curves) - 1 - n_ok
+    ax.plot([], [], color="0.7", lw=0.5, label=f"{name}other cases ({n_ok})")
+    if n_bad:
+        ax.plot([], [], color="tab:red", lw=0.5, ls="--",
+                label=f"{name}{UNSTABLE} cases ({n_bad})")
+    tag = "" if ok[nominal] else f" ({UNSTABLE})"
+    ax.plot(f, fn(curves[nominal]), color=colour if ok[nominal] else "tab:red", lw=1.3, zorder=3,
+            label=f"{name}{labels[nominal]}{tag}")
 
 
 def plot_bode(path: Path | None, f: NDArray, open_loop: NDArray, labels: Sequence[str],
-              nominal: int, margins: dict[str, Any], nyquist_hz: float | None = None) -> Any:
+              nominal: int, margins: dict[str, Any], nyquist_hz: float | None = None,
+              stable: Sequence[bool] | None = None) -> Any:
     """Open loop ``L(e^{j w Ts})`` broken at the sampler: gain [dB] and phase [deg], all cases.
 
     ``margins`` is the nominal case's analysis.json entry; its crossover and phase crossover are
-    marked.
+    marked.  ``stable`` (per case) draws the unstable cases red dashed, labelled UNSTABLE.
     """
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    _case_lines(a1, f, open_loop, nominal, labels, _db)
+    _case_lines(a1, f, open_loop, nominal, labels, _db, stable=stable)
     a1.axhline(0.0, color="k", lw=0.6)
     a1.set_ylabel("|L| [dB]")
     # phase wrapped into [-360, 0): a phase crossover is where a curve crosses -180
     phase = np.remainder(np.degrees(np.angle(open_loop)), 360.0) - 360.0
+    ok = [True] * len(phase) if stable is None else [bool(x) for x in stable]
     for i in range(len(phase)):
         if i != nominal:
-            a2.plot(f, phase[i], color="0.7", lw=0.5, ls="none", marker=".", ms=0.8)
-    a2.plot(f, phase[nominal], color="tab:blue", ls="none", marker=".", ms=1.2)
+            a2.plot(f, phase[i], color="0.7" if ok[i] else "tab:red", lw=0.5, ls="none",
+                    marker=".", ms=0.8)
+    a2.plot(f, phase[nominal], color="tab:blue" if ok[nominal] else "tab:red", ls="none",
+            marker=".", ms=1.2)
     a2.axhline(-180.0, color="k", lw=0.6)
     a2.set_ylim(-360, 0)
     a2.set_yticks(np.arange(-360, 1, 45))
@@ -259,16 +275,19 @@ def plot_sensitivity(
     nominal: int,
     position: NDArray | None = None,
     nyquist_hz: float | None = None,
+    stable: Sequence[bool] | None = None,
 ) -> Any:
     """|S| and |T| [dB] at the sampling instants for all cases; the intersample gain if given.
 
     ``position`` (g, nf) is the nominal case's ``P_i`` (output disturbance -> head position
     error on the intersample grid); its rms and max over the grid are drawn with S.
+    ``stable`` (per case) draws the unstable cases red dashed, labelled UNSTABLE (their S and
+    T are those of an unstable loop: no steady-state meaning).
     """
     S = 1.0 / (1.0 + open_loop)
     T = open_loop / (1.0 + open_loop)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    _case_lines(a1, f, S, nominal, labels, _db, "tab:blue", "S ")
+    _case_lines(a1, f, S, nominal, labels, _db, "tab:blue", "S ", stable)
     if position is not None and position.shape[0] > 1:
         rms = np.sqrt(np.mean(np.abs(position) ** 2, axis=0))
         a1.plot(f, _db(rms), color="tab:green", lw=1.0, ls="--",
@@ -280,7 +299,7 @@ def plot_sensitivity(
     a1.set_title("sensitivity S = 1/(1+L) = PES / output disturbance")
     a1.legend(loc="lower right", fontsize=8)
     a1.set_ylim(max(np.nanmin(_db(S[nominal])) - 5, -80), np.nanmax(_db(S)) + 5)
-    _case_lines(a2, f, T, nominal, labels, _db, "tab:purple", "T ")
+    _case_lines(a2, f, T, nominal, labels, _db, "tab:purple", "T ", stable)
     a2.axhline(-3.0, color="k", lw=0.5, ls="--")
     a2.set_ylabel("|T| [dB]")
     a2.set_title("complementary sensitivity T = L/(1+L)")
@@ -328,12 +347,13 @@ def plot_cases(path: Path | None, cases: Sequence[dict[str, Any]], title: str) -
             lo, hi = ax.get_ylim()
             ax.plot([c["model"] for c in unstable], [lo + 0.04 * (hi - lo)] * len(unstable),
                     "x", color="tab:red", ms=9, mew=2, ls="none",
-                    label="unstable: " + ", ".join(c["label"] for c in unstable))
+                    label=f"{UNSTABLE}: " + ", ".join(c["label"] for c in unstable))
     a1.set_ylabel("NRPE 3σ [%TP]")
     a2.set_ylabel("RPEpp [%TP]")
     a2.set_xlabel("plant model")
     a2.set_xticks(models)
-    a1.set_title(title + (f" ({len(unstable)} unstable case(s) marked x)" if unstable else ""))
+    a1.set_title(title + (f" ({len(unstable)}/{len(cases)} cases {UNSTABLE}, marked x)"
+                          if unstable else ""))
     for ax in (a1, a2):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
@@ -445,7 +465,7 @@ def plot_compare_cases(path: Path, runs: Sequence[tuple[str, Sequence[dict[str, 
     a2.set_xticks(range(len(order)))
     a2.set_xticklabels(order, rotation=90, fontsize=7)
     a2.set_xlabel("case")
-    a1.set_title("per-case figures (a gap is an unstable case)")
+    a1.set_title(f"per-case figures (a gap is an {UNSTABLE} case)")
     for ax in (a1, a2):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)

@@ -444,6 +444,9 @@ class FigureCheck:
         )
 
 
+_DESIGN_WORDS = {"regressed": "worse", "improved": "better", "unstable": "unstable (worse)"}
+
+
 @dataclass(frozen=True)
 class Comparison:
     """Every judged figure of a run against a baseline, the regressions and notes."""
@@ -456,6 +459,14 @@ class Comparison:
     undecided: tuple[str, ...]
     notes: tuple[str, ...]
     case_status: Mapping[str, str]
+    against_design: bool = False  # a run of another config judged as a changed design
+
+    def verdict(self, status: str) -> str:
+        """A figure's or case's status as shown: for a changed design ``worse`` / ``better``
+        instead of ``regressed`` / ``improved``."""
+        if not self.against_design:
+            return status
+        return _DESIGN_WORDS.get(status, status)
 
     @property
     def regressed(self) -> bool:
@@ -523,14 +534,23 @@ def _common_metrics(
 
 
 def compare(
-    current: dict[str, Any], baseline: dict[str, Any], tolerances: Tolerances | None = None
+    current: dict[str, Any], baseline: dict[str, Any], tolerances: Tolerances | None = None,
+    *, against_design: bool = False,
 ) -> Comparison:
     """Judge a run's :func:`snapshot` against a baseline (module docstring).
+
+    Parameters
+    ----------
+    against_design : bool
+        Judge a run of another config (a changed design) against the baseline figure by
+        figure, as better / worse / same within each figure's tolerance, instead of refusing
+        it; the cases must still be the same.
 
     Raises
     ------
     ResultsError
-        The two cannot be compared (another api_version, config hash, cases or metrics).
+        The two cannot be compared (another api_version, config hash without
+        ``against_design``, cases or metrics).
     """
     tolerances = tolerances or Tolerances()
     for what, rec in (("run", current), ("baseline", baseline)):
@@ -539,11 +559,13 @@ def compare(
                 f"the {what} was written with results api_version {rec.get('api_version')}; "
                 f"this hddbench compares api_version {API_VERSION} only"
             )
-    if current["config_hash"] != baseline["config_hash"]:
+    design_change = current["config_hash"] != baseline["config_hash"]
+    if design_change and not against_design:
         raise ResultsError(
             f"config changed since the baseline (run config hash {current['config_hash']}, "
-            f"baseline {baseline['config_hash']}): results of different configs are never "
-            "compared; re-baseline deliberately with --update if the change is intended"
+            f"baseline {baseline['config_hash']}): the regression gate compares a config with "
+            "its own baseline only; to judge the changed design against it figure by figure "
+            "add --against-design, or re-baseline deliberately with --update"
         )
     cur_labels = [c["label"] for c in current["cases"]]
     base_labels = [c["label"] for c in baseline["cases"]]
@@ -560,6 +582,12 @@ def compare(
             f"in the baseline; {detail})"
         )
     notes: list[str] = []
+    if design_change:
+        notes.append(
+            f"a changed design (run config {current['config_hash']}, baseline config "
+            f"{baseline['config_hash']}): each figure is judged better / worse / same than the "
+            "baseline's within its tolerance"
+        )
     regressions: list[str] = []
     names = _common_metrics(current, baseline, notes)
     figures: list[FigureCheck] = []
@@ -628,6 +656,7 @@ def compare(
         undecided=tuple(f.describe() for f in figures if f.status == "undefined"),
         notes=tuple(notes),
         case_status=case_status,
+        against_design=design_change,
     )
 
 
@@ -674,11 +703,13 @@ def check_run(
     *,
     update: bool = False,
     baselines_dir: Path = DEFAULT_BASELINES,
+    against_design: bool = False,
 ) -> CheckOutcome:
     """Judge a run folder against a baseline (default ``<baselines_dir>/<experiment>.json``).
 
     With ``update``, the baseline is rewritten from the run (and the comparison with the old
-    baseline, when it is comparable, is returned for the record).
+    baseline, when it is comparable, is returned for the record).  With ``against_design`` a
+    run of another config is judged figure by figure (:func:`compare`).
 
     Raises
     ------
@@ -689,7 +720,8 @@ def check_run(
     path = _baseline_path(baseline, current.get("experiment"), baselines_dir)
     if not update:
         return CheckOutcome(
-            current.get("experiment"), path, compare(current, read_baseline(path), tolerances)
+            current.get("experiment"), path,
+            compare(current, read_baseline(path), tolerances, against_design=against_design),
         )
     comparison = None
     if path.exists():

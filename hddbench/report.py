@@ -26,7 +26,7 @@ import numpy as np
 import yaml
 
 from .analysis import RunAnalysis
-from .cells import cell
+from .cells import UNSTABLE, cell, stable_cell, unstable_headline
 from .errors import ResultsError
 from .metrics import METRICS, PERCENT_PER_TRACK
 from .results import REQUIRED_RUN_FILES, atomic_directory, read_json, read_run
@@ -39,7 +39,9 @@ __all__ = [
     "write_report",
     "rebuild_report",
     "compare_runs",
+    "run_differences",
     "figures",
+    "undrawn_figures",
     "FIGURE_NAMES",
 ]
 
@@ -160,6 +162,25 @@ FIGURE_NAMES = (
 )
 
 
+def undrawn_figures(data: RunData) -> list[tuple[str, str]]:
+    """The report's figures that apply to this run but could not be drawn: ``(file, why)``.
+
+    The PES figures need the nominal case's PES, which an unstable nominal loop does not have
+    (it is not simulated); a multirate hold's figure then lacks its control-input panel.
+    """
+    an = data.analysis
+    case = an.cases[an.nominal]
+    if case.stable:
+        return []
+    why = (f"the nominal case {case.label} is {UNSTABLE} (spectral radius "
+           f"{data.metrics['cases'][an.nominal].get('spectral_radius', float('nan')):.4f}), so "
+           "it has no PES")
+    out = [(f"{n}.png", why) for n in ("pes_time", "pes_psd", "histograms")]
+    if an.hold_segments.size > 1:
+        out.append(("hold_function.png", "drawn without its control-input panel: " + why))
+    return out
+
+
 def figures(data: RunData, out: Path | None = None,
             only: str | None = None) -> list[tuple[str, str, Any]]:
     """Draw the report's figures: ``(file name, caption, Path or Figure)`` in report order.
@@ -212,11 +233,14 @@ def figures(data: RunData, out: Path | None = None,
              mcase.get("nrpe_3sigma"), mcase.get("pes_3sigma"))
     L = np.stack([c.open_loop for c in an.cases])
     labels = an.labels
-    draw("bode_open_loop", "open loop broken at the sampler, all cases", plots.plot_bode,
-         case.frequency_hz, L, labels, nom, case.margins.as_dict(), nyq)
+    stable = [c.stable for c in an.cases]
+    n_bad = stable.count(False)
+    bad = f" ({n_bad}/{len(stable)} cases {UNSTABLE}, red dashed)" if n_bad else ""
+    draw("bode_open_loop", "open loop broken at the sampler, all cases" + bad, plots.plot_bode,
+         case.frequency_hz, L, labels, nom, case.margins.as_dict(), nyq, stable)
     draw("sensitivity", "S and T at the sampling instants (and the intersample gain of the "
-         "nominal case)", plots.plot_sensitivity, case.frequency_hz, L, labels, nom,
-         case.position, nyq)
+         "nominal case)" + bad, plots.plot_sensitivity, case.frequency_hz, L, labels, nom,
+         case.position, nyq, stable)
     draw("cases", "NRPE 3σ and RPEpp per model and loop gain", plots.plot_cases,
          data.metrics["cases"], data.name)
     if an.hold_segments.size > 1:
@@ -304,10 +328,13 @@ def _summary(data: RunData) -> str:
                      fmt(s["worst"].get(name)), str(s.get("worst_case", {}).get(name) or "–")])
     text = _table(["figure", "", "mean", "worst", "worst case"], rows, "llrrl")
     bad = s.get("unstable_cases") or []
-    stable = f"Stable on {s.get('stable_cases')} of {len(data.metrics['cases'])} cases."
-    if bad:
-        stable += " **Unstable:** " + ", ".join(bad) + " (excluded from mean and worst)."
-    return stable + "\n\n" + text
+    n = len(data.metrics["cases"])
+    headline = unstable_headline(len(bad), n)
+    if headline:
+        lead = f"**{headline}.** {UNSTABLE}: " + ", ".join(bad) + "."
+    else:
+        lead = f"Stable on all {n} cases."
+    return lead + "\n\n" + text
 
 
 def _table_one(data: RunData) -> str:
@@ -344,7 +371,8 @@ def _cases_table(data: RunData) -> str:
             if c.get(n) is not None and signed.get(n, 0.0) < 0:
                 cell += "†"
             loop.append(cell)
-        rows.append([c["label"], _num(c.get("stable"))]
+        stable = stable_cell(c.get("stable"))
+        rows.append([c["label"], f"**{stable}**" if stable == UNSTABLE else stable]
                     + [_num(c.get(n)) for n, _ in _PES_COLS] + loop)
     return (_table(head, rows, "ll" + "r" * (len(head) - 2)) + "\n\n"
             "† the margin's crossing has a negative sign: the loop fails when the gain "
@@ -374,12 +402,21 @@ _DEFINITIONS = """\
 """
 
 
+def _undrawn(data: RunData) -> str:
+    missing = undrawn_figures(data)
+    if not missing:
+        return ""
+    return ("\n\n**Figures not drawn (or drawn in part):**\n\n"
+            + "\n".join(f"- `{file}`: {why}" for file, why in missing))
+
+
 def _markdown(data: RunData, figs: list[tuple[str, str]]) -> str:
     parts = [
         _header(data),
-        "## Summary (stable cases)\n\n" + _summary(data),
+        "## Summary\n\n" + _summary(data),
         "## Margins and bandwidth (Ohno & Hara, Table I layout)\n\n" + _table_one(data),
-        "## Figures\n\n" + "\n\n".join(f"![{cap}]({name})\n\n*{cap}.*" for name, cap in figs),
+        "## Figures\n\n" + "\n\n".join(f"![{cap}]({name})\n\n*{cap}.*" for name, cap in figs)
+        + _undrawn(data),
         "## Per case\n\n" + _cases_table(data),
         "## Definitions\n\n" + _DEFINITIONS,
     ]
@@ -536,6 +573,42 @@ def _run_names(runs: list[RunData]) -> list[str]:
     return [n if names.count(n) == 1 else f"{n} ({i + 1})" for i, n in enumerate(names)]
 
 
+def run_differences(run_dirs: list[Path]) -> list[str]:
+    """What makes runs not like for like: a differing number of revolutions, seeds or cases.
+
+    Read from each folder's ``config.yaml`` (``simulation.revolutions``) and ``metrics.json``
+    (``seeds``, the case labels); one sentence per differing quantity naming each run's value.
+    A folder whose files cannot be read is left to the comparison itself to refuse.
+    """
+    facts: list[dict[str, Any]] = []
+    for d in run_dirs:
+        d = Path(d)
+        try:
+            cfg = read_config_yaml(d)
+            metrics = read_json(d / "metrics.json")
+        except ResultsError:
+            return []
+        sim = cfg.get("simulation")
+        sim = sim if isinstance(sim, dict) else {}
+        labels = [c.get("case", c.get("label")) for c in metrics.get("cases", [])
+                  if isinstance(c, dict)]
+        facts.append({"revolutions": sim.get("revolutions"), "seeds": metrics.get("seeds"),
+                      "cases": list(dict.fromkeys(labels))})
+    names = [Path(d).name for d in run_dirs]
+    out = []
+    for key, what in (("revolutions", "revolutions"), ("seeds", "seeds")):
+        values = [f[key] for f in facts]
+        if any(v != values[0] for v in values):
+            out.append(f"the runs differ in {what}: " + ", ".join(
+                f"{n} {v if v is not None else '?'}" for n, v in zip(names, values, strict=True)))
+    cases = [f["cases"] for f in facts]
+    if any(c != cases[0] for c in cases):
+        out.append("the runs differ in cases: " + ", ".join(
+            f"{n} {len(c)} case(s)" for n, c in zip(names, cases, strict=True))
+            + " (mean and worst are over different sets)")
+    return out
+
+
 def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Path:
     """One table (``compare.md``, ``compare.csv``) and overlay plots for several runs.
 
@@ -579,7 +652,11 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
         row += [s["worst"].get(m) for m in ("gain_margin_db", "phase_margin_deg")]
         rows.append(row)
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
-        write_compare_csv(tmp / "compare.csv", head, rows)
+        # the delay margin in µs, as its header (and every report) says
+        us = [i for i, h in enumerate(head) if h.startswith("delay_margin_s ")]
+        write_compare_csv(tmp / "compare.csv", head, [
+            [v * 1e6 if i in us and v is not None else v for i, v in enumerate(row)]
+            for row in rows])
         md_rows = []
         for row in rows:
             cells = [str(v) for v in row[:4]]
@@ -605,8 +682,9 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
             (n, r.metrics["cases"]) for n, r in zip(names, runs, strict=True)])
         runs_list = "\n".join(f"- **{n}**: `{r.folder}` ({r.name})"
                               for n, r in zip(names, runs, strict=True))
+        warn = "".join(f"**Warning:** {w}.\n\n" for w in run_differences(run_dirs))
         md = (
-            "# hddbench comparison\n\n" + runs_list + "\n\n"
+            "# hddbench comparison\n\n" + runs_list + "\n\n" + warn
             + _table(md_head, md_rows, "llll" + "r" * (len(head) - 4)) + "\n\n"
             "Mean and worst over each run's stable cases; *nominal* is each run's nominal case "
             "(model 1 at loop gain 1); Bw is the -3 dB bandwidth of S, DM in µs "

@@ -154,7 +154,16 @@ def test_single_rate_report_without_hold_function(tmp_path, plant, stable):
         assert (out / name).exists(), name
     assert (out / "pes_psd.png").exists() == stable
     md = (out / "report.md").read_text()
-    assert ("**Unstable:** m01 k+0%" in md) == (not stable)
+    summary = md.split("## Summary\n\n", 1)[1]
+    if stable:
+        assert summary.startswith("Stable on all 1 cases.")
+        assert "Figures not drawn" not in md
+    else:  # the summary leads with the count; the PES figures are listed as not drawn, why
+        assert summary.startswith("**1/1 case UNSTABLE (no stable case: no mean or worst).** "
+                                  "UNSTABLE: m01 k+0%.")
+        for name in ("pes_time", "pes_psd", "histograms"):
+            assert f"- `{name}.png`: the nominal case m01 k+0% is UNSTABLE" in md
+        assert "| m01 k+0% | **UNSTABLE** |" in md
 
 
 def test_segment_averages_of_a_cellwise_hold():

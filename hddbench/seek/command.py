@@ -7,10 +7,12 @@ from typing import Any
 
 from rich.table import Table
 
+from ..cells import UNSTABLE, unstable_headline
 from ..errors import ConfigError
+from ..tables import Column, DataTable, render
 from .evaluate import SEEK_METRICS
 
-__all__ = ["simulate_seek_command", "print_seek_table", "sweep_seek_command",
+__all__ = ["simulate_seek_command", "print_seek_table", "seek_table", "sweep_seek_command",
            "design_seek_command"]
 
 _HEADS = {"seek_time_ms": "seek [ms]", "overshoot_track": "overshoot [track]",
@@ -22,39 +24,56 @@ def _f(v: Any) -> str:
     return "-" if v is None else f"{v:.4g}"
 
 
-def _worst_table(title: str, last_column: str) -> Table:
+def _worst_table(title: str, last_column: str) -> DataTable:
     """The columns of a worst-per-seek-input table: input, settled, each figure, a case."""
-    t = Table(title=title)
-    t.add_column("seek input")
-    t.add_column("settled", justify="right")
-    for m in SEEK_METRICS:
-        t.add_column(f"worst {_HEADS[m]}", justify="right")
-    t.add_column(last_column)
-    return t
+    return DataTable(title, [Column("input", "seek input", right=False),
+                             Column("settled", "settled", show=str),
+                             *(Column(f"worst_{m}", f"worst {_HEADS[m]}", show=_f)
+                               for m in SEEK_METRICS),
+                             Column("case", last_column, right=False, show=str)])
 
 
-def print_seek_table(metrics: dict[str, Any], title: str, console: Any, err_console: Any) -> None:
-    """Worst over cases per seek input; the cases that never settle or are unstable."""
+def seek_table(metrics: dict[str, Any], title: str) -> DataTable:
+    """Worst over cases per seek input, led by the count of unstable cases (if any)."""
     t = _worst_table(title, "worst case")
     for lab, s in metrics["by_input"].items():
         n = sum(1 for r in metrics["cases"] if r["input"] == lab)
-        t.add_row(lab, f"{s['settled_rows']}/{n}", *(_f(s["worst"][m]) for m in SEEK_METRICS),
-                  str(s["worst_case"].get("seek_time_ms") or "-").split(" | ")[0])
-    console.print(t)
+        t.add([lab, f"{s['settled_rows']}/{n}", *(s["worst"][m] for m in SEEK_METRICS),
+               str(s["worst_case"].get("seek_time_ms") or "-").split(" | ")[0]])
+    bad = metrics["summary"]["unstable_cases"]
+    n_cases = len({r["case"] for r in metrics["cases"]})
+    t.lead = unstable_headline(len(bad), n_cases)
+    if bad:
+        t.notes.append(f"{UNSTABLE} feedback loop (not simulated): " + ", ".join(bad))
     for lab, s in metrics["by_input"].items():
         if s["not_settled"]:
-            err_console.print(f"[yellow]{lab}: never settles within the simulation on "
-                              f"{len(s['not_settled'])} case(s)[/]")
-    bad = metrics["summary"]["unstable_cases"]
-    if bad:
-        err_console.print(f"[bold red]unstable feedback loop on {len(bad)} case(s):[/] "
-                          + ", ".join(bad))
+            t.notes.append(f"{lab}: never settles within the simulation on "
+                           f"{len(s['not_settled'])} case(s)")
+    return t
+
+
+def print_seek_table(metrics: dict[str, Any], title: str, console: Any, err_console: Any,
+                     fmt: str = "table") -> None:
+    """Worst over cases per seek input; the cases that never settle or are unstable (the
+    notes on ``err_console`` but with ``--format json``, which carries them)."""
+    t = seek_table(metrics, title)
+    notes, t.notes = t.notes, ([] if fmt != "json" else t.notes)
+    lead = t.lead
+    if fmt == "csv":
+        t.lead = None
+    render([t], fmt, console)
+    if fmt == "csv" and lead:
+        err_console.print(lead, style="bold red", highlight=False, markup=False, soft_wrap=True)
+    if fmt != "json":
+        for note in notes:
+            err_console.print(note, style="yellow", highlight=False, markup=False,
+                              soft_wrap=True)
 
 
 def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: int | None,
                           seeds: int | None, cases: str | None, force: bool, report: bool,
-                          console: Any, err_console: Any) -> None:
-    """The body of ``hddbench simulate`` for a seek experiment."""
+                          console: Any, err_console: Any, fmt: str = "table") -> dict[str, Any]:
+    """The body of ``hddbench simulate`` for a seek experiment; its metrics."""
     from ..output_folders import default_folder, reserve
     from .config import load_seek_experiment
     from .run import run_seek, write_seek_run
@@ -70,8 +89,9 @@ def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: in
         output = run_seek(cfg)
         write_seek_run(output, out_dir, force=force, report=report)
     print_seek_table(output.metrics, f"{cfg.name} (seek, {len(cfg.plants)} cases, "
-                     f"{output.elapsed_s:.2f} s)", console, err_console)
-    console.print(f"wrote {out_dir}")
+                     f"{output.elapsed_s:.2f} s)", console, err_console, fmt)
+    (console if fmt == "table" else err_console).print(f"wrote {out_dir}")
+    return output.metrics
 
 
 def sweep_seek_command(experiment: Path, perturb: str, *, out: Path | None, executor: str,
@@ -98,9 +118,9 @@ def sweep_seek_command(experiment: Path, perturb: str, *, out: Path | None, exec
     t = _worst_table(f"seek sweep: {summary['cases']} cases, {summary['elapsed_s']:.2f} s",
                      "worst case (seek time)")
     for lab, e in summary["by_input"].items():
-        t.add_row(lab, f"{e['settled']}/{e['cases']}", *(_f(e[m]["worst"]) for m in SEEK_METRICS),
-                  str(e["seek_time_ms"]["worst_case"] or "-"))
-    console.print(t)
+        t.add([lab, f"{e['settled']}/{e['cases']}", *(e[m]["worst"] for m in SEEK_METRICS),
+               str(e["seek_time_ms"]["worst_case"] or "-")])
+    console.print(t.rich())
     for lab, e in summary["by_input"].items():
         if e["unstable"] or e["not_settled"]:
             console.print(f"{lab}: {len(e['unstable'])} unstable, {len(e['not_settled'])} never "

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..cells import cell
+from ..cells import UNSTABLE, cell, unstable_headline
 from ..errors import ResultsError
 from ..results import atomic_directory, read_json, read_run
 from .evaluate import SEEK_METRICS
@@ -100,8 +100,10 @@ def _by_input(metrics: dict[str, Any]) -> str:
                          + ", ".join(x.split(" | ")[0] for x in s["not_settled"]))
     bad = metrics["summary"].get("unstable_cases") or []
     if bad:
-        notes.append(f"- **Unstable feedback loop** (not simulated): {', '.join(bad)}")
-    return text + ("\n\n" + "\n".join(notes) if notes else "")
+        notes.append(f"- **{UNSTABLE} feedback loop** (not simulated): {', '.join(bad)}")
+    headline = unstable_headline(len(bad), len({r["case"] for r in metrics["cases"]}))
+    lead = f"**{headline}.**\n\n" if headline else ""
+    return lead + text + ("\n\n" + "\n".join(notes) if notes else "")
 
 
 def _by_loop_gain(metrics: dict[str, Any]) -> str:
@@ -126,7 +128,7 @@ def _by_loop_gain(metrics: dict[str, Any]) -> str:
 def _per_case(metrics: dict[str, Any]) -> str:
     head = ["case", "seek input", "settled", *(_TITLES[m] for m in SEEK_METRICS),
             "residual peak at [Hz]"]
-    rows = [[r["case"], r["input"], _fmt(r["settled"]) if r["stable"] else "unstable",
+    rows = [[r["case"], r["input"], _fmt(r["settled"]) if r["stable"] else f"**{UNSTABLE}**",
              *(_fmt(r[m]) for m in SEEK_METRICS), _fmt(r.get("residual_peak_hz"), 5)]
             for r in metrics["cases"]]
     return _table(head, rows)

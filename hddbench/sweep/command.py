@@ -9,6 +9,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from ..cells import UNSTABLE, unstable_headline
 from .progress import sweep_progress
 from .runner import SweepOutput, plan_sweep, run_sweep
 from .spec import load_perturbation
@@ -42,6 +43,9 @@ def print_summary(output: SweepOutput, console: Console, err_console: Console) -
         t.add_row(_LABELS.get(name, name), "-" if entry["mean"] is None else f"{entry['mean']:.3f}",
                   "-" if entry["worst"] is None else f"{entry['worst']:.3f}",
                   "-" if wc is None else wc["label"])
+    headline = unstable_headline(s["unstable_cases"], s["cases"])
+    if headline:
+        console.print(headline, style="bold red", highlight=False, markup=False)
     console.print(t)
     console.print(f"stable on {s['stable_cases']} of {s['cases']} cases "
                   f"({100 * (s['fraction_stable'] or 0):.1f} %)", highlight=False)
@@ -49,7 +53,7 @@ def print_summary(output: SweepOutput, console: Console, err_console: Console) -
         console.print(f"resumed: {len(output.reused)} chunk(s) reused, {len(output.computed)} "
                       "computed", highlight=False)
     if s["unstable_cases"]:
-        err_console.print(f"[bold red]unstable on {s['unstable_cases']} case(s)[/]: "
+        err_console.print(f"[bold red]{UNSTABLE} on {s['unstable_cases']} case(s)[/]: "
                           + ", ".join(c["label"] for c in s["unstable"][:10])
                           + (" ..." if s["unstable_cases"] > 10 else ""))
     if s["failed_cases"]:

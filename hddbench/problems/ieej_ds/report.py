@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ...cells import cell
+from ...cells import UNSTABLE, cell, stable_cell, unstable_headline
 from .analysis import IeejAnalysis
 
 __all__ = ["IEEJ_REPORT_FILES", "write_ieej_report", "compare_ieej_runs"]
@@ -141,6 +141,11 @@ def _fmt(v: Any, digits: int = 3) -> str:
     return cell(v, digits, sci=(1e-2, 1e5))
 
 
+def _stable(v: Any) -> str:
+    text = stable_cell(v)
+    return f"**{text}**" if text == UNSTABLE else text
+
+
 def _table(head: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -171,6 +176,10 @@ def _markdown(run: dict[str, Any], config: dict[str, Any], metrics: dict[str, An
         "## Figures per case",
         "",
     ]
+    bad = metrics["summary"].get("unstable_cases") or []
+    headline = unstable_headline(len(bad), len(metrics["cases"]))
+    if headline:
+        out += [f"**{headline}.** {UNSTABLE}: {', '.join(bad)}.", ""]
     head = ["case", "stable"] + [f"{h} [{units.get(k, '')}]" for k, h in _FIGURE_HEADS]
     head += ["source 3σ(yc)", "source max|ycp|"]
     head = [h.replace("|", "\\|") for h in head]  # a literal bar inside a markdown table
@@ -179,7 +188,7 @@ def _markdown(run: dict[str, Any], config: dict[str, Any], metrics: dict[str, An
         i = int(c.get("model", 0))
         r3 = ref3[i - 1] if ref3 and 0 < i <= len(ref3) else None
         rm = refm[i - 1] if refm and 0 < i <= len(refm) else None
-        rows.append([c["label"], _fmt(c["stable"])] + [_fmt(c.get(k)) for k, _ in _FIGURE_HEADS]
+        rows.append([c["label"], _stable(c["stable"])] + [_fmt(c.get(k)) for k, _ in _FIGURE_HEADS]
                     + [_fmt(r3, 2), _fmt(rm, 2)])
     s = metrics["summary"]
     rows.append(["**mean**", ""] + [_fmt(s["mean"].get(k)) for k, _ in _FIGURE_HEADS] + ["", ""])
