@@ -22,7 +22,7 @@ import typer.core
 from rich.console import Console
 from rich.text import Text
 
-from .errors import EXIT_INTERNAL, EXIT_USER, HddbenchError, save_traceback
+from .errors import EXIT_INTERNAL, EXIT_USER, ConfigErrors, HddbenchError, save_traceback
 
 try:  # typer >= 0.2x ships its own copy of click
     from typer._click import exceptions as _cx
@@ -43,6 +43,10 @@ def _line(console: Console, label: str, message: str, style: str = "bold red") -
 
 def report_error(exc: BaseException, console: Console) -> int:
     """Print ``exc`` as one line on ``console``; the exit code it maps to."""
+    if isinstance(exc, ConfigErrors):  # every error of a file at once, one line each
+        for line in str(exc).splitlines():
+            _line(console, "error:", line)
+        return int(exc.exit_code)
     if isinstance(exc, HddbenchError):
         _line(console, "error:", str(exc))
         return int(exc.exit_code)

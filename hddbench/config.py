@@ -15,9 +15,11 @@ silently ignored value.
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 import math
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal, Self
@@ -34,7 +36,7 @@ from pydantic import (
 )
 
 from .disturbances import DisturbanceSpec, SourceSettings
-from .errors import ConfigError
+from .errors import ConfigError, ConfigErrors
 from .plants import PlantSet, load_plant_set
 from .registry import unknown_name_message
 
@@ -277,12 +279,16 @@ def load_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
-def _describe(err: dict[str, Any]) -> str:
+def _describe(err: dict[str, Any], allowed: list[str] | None = None) -> str:
     msg = str(err.get("msg", "invalid value")).removeprefix("Value error, ")
     kind = err.get("type", "")
     ctx = err.get("ctx") or {}
     if kind == "extra_forbidden":
-        return "unknown key (remove it or check its spelling)"
+        loc = err.get("loc") or ("",)
+        close = difflib.get_close_matches(str(loc[-1]), allowed or [], n=1, cutoff=0.6)
+        hint = f"; did you mean '{close[0]}'?" if close else " (remove it or check its spelling)"
+        keys = f" (allowed here: {', '.join(sorted(allowed))})" if allowed else ""
+        return f"unknown key{hint}{keys}"
     if kind == "missing":
         return "required key is missing"
     if kind == "literal_error" and "expected" in ctx:
@@ -293,17 +299,64 @@ def _describe(err: dict[str, Any]) -> str:
     return msg
 
 
+def _models_in(annotation: Any) -> list[type[BaseModel]]:
+    """Every pydantic model an annotation can hold (through unions, lists and dicts)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [m for arg in typing.get_args(annotation) for m in _models_in(arg)]
+
+
+def _keys_at(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
+    """The keys allowed in the mapping that holds ``loc[-1]`` (an error's location)."""
+    models = [model]
+    for part in loc[:-1]:
+        owners = [m for m in models if part in m.model_fields]
+        if owners:
+            models = [x for m in owners for x in _models_in(m.model_fields[str(part)].annotation)]
+        elif any(m.__name__ == part for m in models):  # a union branch's tag
+            models = [m for m in models if m.__name__ == part]
+        # else a list index or a mapping's key: the same models hold the next part
+    return sorted({k for m in models for k in m.model_fields})
+
+
+def _most_specific(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One error per place: of the branches of a union (a location with a union tag) only
+    the deepest, the way a user reads the value (its intended branch)."""
+    def place(err: dict[str, Any]) -> tuple[str, ...]:
+        loc = [str(p) for p in err.get("loc", ())]
+        cut = next((i for i, p in enumerate(loc) if _is_union_tag(p)), len(loc))
+        return tuple(loc[:cut])
+
+    depth: dict[tuple[str, ...], int] = {}
+    for e in errors:
+        depth[place(e)] = max(depth.get(place(e), 0), len(e.get("loc", ())))
+    out = []
+    for e in errors:
+        tagged = len(place(e)) < len(e.get("loc", ()))
+        if not tagged or len(e.get("loc", ())) == depth[place(e)]:
+            out.append(e)
+    return out
+
+
+def _errors_of(exc: ConfigError) -> list[ConfigError]:
+    return list(exc.errors) if isinstance(exc, ConfigErrors) else [exc]
+
+
 def validate(model: type[BaseModel], data: Any, source: str, prefix: str = "") -> Any:
-    """``model.model_validate(data)`` with the first error as a :class:`ConfigError`."""
+    """``model.model_validate(data)``; every error (up to ten) as one :class:`ConfigError`
+    (:class:`~hddbench.errors.ConfigErrors` when there are several), each naming the key, an
+    unknown key with the closest allowed one ("did you mean")."""
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        errors = exc.errors()
-        # Prefer the most specific error (deepest location) of union branches.
-        err = max(errors, key=lambda e: len(e.get("loc", ())))
-        loc = [str(p) for p in err.get("loc", ()) if not _is_union_tag(str(p))]
-        key = ".".join(([prefix] if prefix else []) + loc) or None
-        raise ConfigError(_describe(dict(err)), source, key) from None
+        found = []
+        for err in _most_specific([dict(e) for e in exc.errors()]):
+            raw_loc = tuple(err.get("loc", ()))
+            loc = [str(p) for p in raw_loc if not _is_union_tag(str(p))]
+            key = ".".join(([prefix] if prefix else []) + loc) or None
+            allowed = _keys_at(model, raw_loc) if err.get("type") == "extra_forbidden" else None
+            found.append(ConfigError(_describe(err, allowed), source, key))
+        raise ConfigErrors.of(found) from None
 
 
 def _is_union_tag(part: str) -> bool:
@@ -617,11 +670,38 @@ def experiment_from_dict(raw: dict[str, Any], source: str, base: Path) -> RunCon
             "task",
         )
     raw = {k: v for k, v in raw.items() if k != "task"}
-    exp = validate(ExperimentFile, raw, source)
     base = Path(base)
-    plant_selection, plants = resolve_plant(exp.plant, base, source)
-    dist, replay = resolve_disturbances(exp.disturbances, base, source)
-    spec = resolve_controller(exp.controller, base, source, "controller")
+    try:
+        exp = validate(ExperimentFile, raw, source)
+    except ConfigError as exc:  # and the errors of the parts that did validate: all at once
+        found = _errors_of(exc)
+        bad = {(e.key or "").split(".")[0] for e in found}
+        parts = (("plant", str, lambda v: resolve_plant(v, base, source)),
+                 ("disturbances", str, lambda v: resolve_disturbances(v, base, source)),
+                 ("controller", (str, dict),
+                  lambda v: resolve_controller(v, base, source, "controller")))
+        for key, types, resolve in parts:
+            if key not in bad and isinstance(raw.get(key), types):
+                try:
+                    resolve(raw[key])
+                except ConfigError as more:
+                    found += _errors_of(more)
+        raise ConfigErrors.of(found) from None
+    found = []
+    try:
+        plant_selection, plants = resolve_plant(exp.plant, base, source)
+    except ConfigError as exc:
+        found += _errors_of(exc)
+    try:
+        dist, replay = resolve_disturbances(exp.disturbances, base, source)
+    except ConfigError as exc:
+        found += _errors_of(exc)
+    try:
+        spec = resolve_controller(exp.controller, base, source, "controller")
+    except ConfigError as exc:
+        found += _errors_of(exc)
+    if found:
+        raise ConfigErrors.of(found)
     return RunConfig(
         exp.name,
         exp.description,

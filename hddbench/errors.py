@@ -17,6 +17,8 @@ __all__ = [
     "EXIT_INTERNAL",
     "HddbenchError",
     "ConfigError",
+    "ConfigErrors",
+    "MAX_LISTED_ERRORS",
     "DesignError",
     "SimulationError",
     "ResultsError",
@@ -60,6 +62,34 @@ class ConfigError(HddbenchError, ValueError):
         if key:
             where += f"{key}: "
         super().__init__(f"{where}{message}")
+
+
+#: How many errors of one file :class:`ConfigErrors` lists at most.
+MAX_LISTED_ERRORS = 10
+
+
+class ConfigErrors(ConfigError):
+    """Several errors of one configuration at once (the first :data:`MAX_LISTED_ERRORS`).
+
+    ``str()`` is one line per error, each naming the file and the key; ``errors`` holds them;
+    ``source`` and ``key`` are the first one's.
+    """
+
+    def __init__(self, errors: list[ConfigError]):
+        if not errors:
+            raise ValueError("ConfigErrors needs at least one error")
+        self.errors = errors[:MAX_LISTED_ERRORS]
+        lines = [str(e) for e in self.errors]
+        if len(errors) > MAX_LISTED_ERRORS:
+            lines.append(f"... and {len(errors) - MAX_LISTED_ERRORS} more error(s) in "
+                         f"{errors[0].source or 'this input'}")
+        super().__init__("\n".join(lines))
+        self.source, self.key, self.detail = errors[0].source, errors[0].key, errors[0].detail
+
+    @staticmethod
+    def of(errors: list[ConfigError]) -> ConfigError:
+        """One error as itself, several as a :class:`ConfigErrors`."""
+        return errors[0] if len(errors) == 1 else ConfigErrors(errors)
 
 
 class DesignError(HddbenchError, RuntimeError):

@@ -142,8 +142,10 @@ def _judge(res, root: Path, before: set[str], allowed: tuple[str, ...],
     assert "Traceback" not in out and "internal error" not in out, out
     assert not isinstance(res.exception, Exception) or isinstance(res.exception, SystemExit), out
     if res.exit_code == 2:
+        # one line per error; several errors of one file come at once (up to ten, and a line
+        # saying how many more)
         errors = [ln for ln in out.splitlines() if ln.startswith("error:")]
-        assert len(errors) == 1, out
+        assert 1 <= len(errors) <= 11, out
     new = _files(root) - before
     outside = [p for p in new if not p.startswith(allowed)]
     assert not outside, (outside, out)
