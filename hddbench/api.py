@@ -2,8 +2,9 @@
 
 The CLI's ``simulate`` and ``design`` commands call these same functions, so a notebook, an
 optimisation loop and ``hddbench simulate`` give bit-identical metrics for the same config and
-seed.  The one path underneath is :func:`hddbench.run.run_experiment` (design, close the loops,
-simulate, evaluate) and :func:`hddbench.run.write_run` (the run folder, written atomically).
+seed.  The one path underneath is :func:`hddbench.problems.nss_tf.run.run_experiment` (design,
+close the loops, simulate, evaluate) and :func:`hddbench.problems.nss_tf.run.write_run` (the run
+folder, written atomically).
 """
 
 from __future__ import annotations
@@ -21,9 +22,9 @@ from .tables import Column, DataTable
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import ControllerSpec, RunConfig
-    from .controllers.base import Controller
-    from .plants import PlantSet
-    from .run import RunOutput
+    from .core.controller import Controller
+    from .problems.nss_common.plants import PlantSet
+    from .problems.nss_tf.run import RunOutput
 
 __all__ = [
     "Run",
@@ -78,7 +79,7 @@ def load_plant_set(name: str) -> PlantSet:
     >>> len(ps), round(ps.timing.sample_time * 1e6, 3)
     (30, 37.879)
     """
-    from .plants import load_plant_set as _load
+    from .problems.nss_common.plants import load_plant_set as _load
 
     return _load(name)
 
@@ -279,14 +280,14 @@ class Run:
 
         ``pes_time``, ``pes_psd``, ``histograms``, ``bode_open_loop``, ``sensitivity``,
         ``cases`` and, where they apply, ``hold_function`` and ``generalized_hold``; one
-        function each in :mod:`hddbench.figures`.
+        function each in :mod:`hddbench.problems.nss_tf.figures`.
 
         Raises
         ------
         ConfigError
             The run was evaluated with ``analyse=False``.
         """
-        from .figures import all_figures
+        from .problems.nss_tf.figures import all_figures
 
         return all_figures(self)
 
@@ -316,7 +317,7 @@ class Run:
         ConfigError
             ``report=True`` for a run without its loop analysis.
         """
-        from .run import write_run
+        from .problems.nss_tf.run import write_run
 
         have = self._output.analysis is not None
         if report and not have:
@@ -329,7 +330,7 @@ class Run:
         out = self._output
 
         def writer(tmp: Path) -> None:
-            from .report import write_report
+            from .problems.nss_tf.report import write_report
 
             write_report(tmp, out)
 
@@ -426,7 +427,7 @@ def run_config(
     keep, keep_control : str, bool
         Signals kept (float32) for the run folder: ``"nominal"``, ``"first-seed"`` (default)
         or ``"all-seeds"`` PES rows, and the control input too
-        (:func:`hddbench.run.run_experiment`).
+        (:func:`hddbench.problems.nss_tf.run.run_experiment`).
     max_memory : int or str, optional
         Refuse the run when its estimated peak memory exceeds this (bytes or ``"8GiB"``;
         default half the machine's RAM), before any work.
@@ -437,7 +438,7 @@ def run_config(
     """
     from threadpoolctl import threadpool_limits
 
-    from .run import run_experiment
+    from .problems.nss_tf.run import run_experiment
 
     # One BLAS thread, as the CLI runs: the loop's matrices are small, and the same setting
     # for every caller keeps API and CLI results bit-identical.
@@ -551,6 +552,7 @@ def predict(
     seeds: int | None = None,
     cases: Sequence[int] | str | None = None,
     phases: str = "seeds",
+    budget: bool = False,
 ) -> Any:
     """The expected figures of an experiment without simulating (``hddbench predict``).
 
@@ -562,10 +564,14 @@ def predict(
         As :func:`run`.
     phases : {"seeds", "random"}
         RRO phases of the experiment's seeds, or the expectation over uniform phases.
+    budget : bool
+        Add the PES budget (3sigma and variance share of each source, per case and in the
+        summary, ``metrics["cases"][i]["budget"]``) and the distance to the minimum-variance
+        limit (``nrpe_limit_3sigma``, ``limit_ratio``; :mod:`hddbench.problems.nss_tf.budget`).
 
     Returns
     -------
-    hddbench.predict.Prediction
+    hddbench.problems.nss_tf.predict.Prediction
         ``metrics`` in the layout of a run's ``metrics.json`` (NRPE 3sigma, RPEpp, PES 3sigma,
         position 3sigma [%TP]), ``cases``, ``elapsed_s``.
 
@@ -576,10 +582,63 @@ def predict(
     >>> 7.5 < p.metrics["cases"][0]["nrpe_3sigma"] < 8.7
     True
     """
-    from .predict import predict_experiment
+    from .problems.nss_tf.predict import predict_experiment
 
     cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
+    if budget:
+        from .problems.nss_tf.budget import predict_with_budget
+        from .problems.nss_tf.run import design_controller
+
+        return predict_with_budget(cfg, design_controller(cfg.controller, cfg.plants),
+                                   phases=phases)
     return predict_experiment(cfg, phases=phases)
+
+
+def limit(
+    experiment: str | Path | dict[str, Any],
+    *,
+    holds: Sequence[int] = (1, 2, 4),
+    cases: Sequence[int] | str | None = None,
+    intersample: bool = True,
+    convergence: bool = False,
+) -> Any:
+    """The minimum-variance limit of every case (``hddbench limit``).
+
+    Per case and hold structure, the smallest NRPE 3sigma any linear causal controller with
+    the experiment's sampling, delay and that many uniform hold segments reaches, and (with
+    ``intersample``) the smallest intersample position 3sigma (:mod:`hddbench.problems.nss_tf.
+    limit`).
+
+    Parameters
+    ----------
+    experiment : path or dict
+        As :func:`run` (its controller is not used).
+    holds : sequence of int
+        Hold segments per Ts of the controllers considered.
+    cases : list of int or str, optional
+        A subset of the cases.
+    intersample : bool
+        Also minimise the continuous (intersample) position.
+    convergence : bool
+        Keep every control-penalty step (``rho -> 0``) of the NRPE limit.
+
+    Returns
+    -------
+    hddbench.problems.nss_tf.limit.LimitResult
+        ``cases[i][j]`` (case i, hold ``holds[j]``), ``summary()``, ``as_dict()``.
+
+    Examples
+    --------
+    >>> import hddbench
+    >>> lim = hddbench.limit("configs/experiments/nss-v1-demo.yaml", cases=[0], holds=[2],
+    ...                      intersample=False)
+    >>> round(lim.cases[0][0].nrpe_3sigma, 2)
+    5.57
+    """
+    from .problems.nss_tf.limit import limit_experiment
+
+    cfg = _experiment_config(experiment, None, None, cases, "hddbench.limit()")
+    return limit_experiment(cfg, holds, intersample=intersample, convergence=convergence)
 
 
 def evaluate(
@@ -735,7 +794,7 @@ def design_with_plants(
     -------
     (Controller, PlantSet)
     """
-    from .run import design_controller
+    from .problems.nss_tf.run import design_controller
 
     spec, plants = design_inputs(controller_config, plant)
     return design_controller(spec, plants), plants
@@ -834,8 +893,8 @@ def save_design(
     dict
         The ``design.json`` record.
     """
+    from .problems.nss_tf.run import write_design
     from .results import atomic_directory
-    from .run import write_design
 
     with atomic_directory(Path(folder), force, kind="design") as tmp:
         rec = write_design(tmp, controller, plants)

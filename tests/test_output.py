@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from hddbench.metrics import METRICS
+from hddbench.core.metrics import METRICS
 
 ROOT = Path(__file__).resolve().parents[1]
 DEMO = yaml.safe_load((ROOT / "configs" / "controllers" / "nss-demo-pid-notch.yaml").read_text())
