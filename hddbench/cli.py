@@ -403,6 +403,7 @@ def design(
     config: Path = typer.Argument(..., help="controller YAML or experiment YAML"),
     out: Path | None = typer.Option(None, "--out", help="folder (default results/design-<name>)"),
     force: bool = typer.Option(False, "--force", help="replace an existing folder"),
+    fail_unstable: bool = _FAIL_ON_UNSTABLE,
 ) -> None:
     """Design a controller; print its summary; write design.json and controller.mat."""
     from .config import is_seek_experiment
@@ -424,6 +425,9 @@ def design(
         rec = api.save_design(ctrl, out_dir, plants, force=force)
     _print_design(rec)
     console.print(f"wrote {out_dir}/design.json and controller.mat")
+    st = rec["stability"]
+    fail_on_unstable(fail_unstable, [c["label"] for c in st["cases"] if not c["stable"]],
+                     len(st["cases"]))
 
 
 def _compact(value: Any) -> str:
@@ -439,11 +443,37 @@ def _compact(value: Any) -> str:
     return str(value)
 
 
+def _poly(coefficients: list[float]) -> str:
+    """``0.0432 z^2 - 0.0853 z + 0.042``: a polynomial in z, highest power first."""
+    n = len(coefficients) - 1
+    terms = []
+    for i, c in enumerate(coefficients):
+        if c == 0:
+            continue
+        power = n - i
+        z = "" if power == 0 else " z" if power == 1 else f" z^{power}"
+        sign = "-" if c < 0 else "+"
+        terms.append((sign, f"{abs(c):.6g}{z}"))
+    if not terms:
+        return "0"
+    head = ("-" if terms[0][0] == "-" else "") + terms[0][1]
+    return " ".join([head, *(f"{sg} {t}" for sg, t in terms[1:])])
+
+
 def _print_design(rec: dict[str, Any]) -> None:
     console.print(
         f"[bold]{rec['name']}[/] (kind {rec['kind']}), Ts = {rec['sample_time']:.6g} s, "
         f"hold segments {[round(s, 4) for s in rec['hold_schedule']]}"
     )
+    if rec["kind"] == "pid":  # its coefficients: C1(z) at Ts (hddbench.controllers.pid)
+        from .controllers.pid import pid_coefficients
+
+        num, den = pid_coefficients(rec["kp"], rec["ki"], rec["kd"])
+        console.print(
+            f"  C1(z) = Kp + Ki/(z - 1) + Kd (z - 1)/z: Kp = {rec['kp']:.6g}, Ki = "
+            f"{rec['ki']:.6g}, Kd = {rec['kd']:.6g} [A/track]", highlight=False, soft_wrap=True)
+        console.print(f"  C1(z) = ({_poly(num)}) / ({_poly(den)}) at Ts", highlight=False,
+                      soft_wrap=True)
     for key in (
         "parameters",
         "continuous",
@@ -472,7 +502,7 @@ def _print_design(rec: dict[str, Any]) -> None:
     worst = max(c["spectral_radius"] for c in st["cases"])
     if bad:
         err_console.print(
-            f"[bold red]unstable[/] on {len(bad)} of {len(st['cases'])} cases of "
+            f"[bold red]{UNSTABLE}[/] on {len(bad)} of {len(st['cases'])} cases of "
             f"{st['plant_set']}: {', '.join(bad)}"
         )
     else:

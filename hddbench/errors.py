@@ -71,15 +71,15 @@ MAX_LISTED_ERRORS = 10
 class ConfigErrors(ConfigError):
     """Several errors of one configuration at once (the first :data:`MAX_LISTED_ERRORS`).
 
-    ``str()`` is one line per error, each naming the file and the key; ``errors`` holds them;
-    ``source`` and ``key`` are the first one's.
+    ``str()`` is one line per error (the first ten, then how many more), each naming the file
+    and the key; ``errors`` holds every one; ``source`` and ``key`` are the first one's.
     """
 
     def __init__(self, errors: list[ConfigError]):
         if not errors:
             raise ValueError("ConfigErrors needs at least one error")
-        self.errors = errors[:MAX_LISTED_ERRORS]
-        lines = [str(e) for e in self.errors]
+        self.errors = list(errors)
+        lines = [str(e) for e in self.errors[:MAX_LISTED_ERRORS]]
         if len(errors) > MAX_LISTED_ERRORS:
             lines.append(f"... and {len(errors) - MAX_LISTED_ERRORS} more error(s) in "
                          f"{errors[0].source or 'this input'}")

@@ -232,3 +232,14 @@ def test_tuned_designs_meet_their_targets():
     assert sd["summary"]["stable_cases"] == 30
     assert min(x["gain_margin_db"] for x in m) >= 5.0
     assert min(x["phase_margin_deg"] for x in m) >= 30.0
+
+
+@pytest.mark.parametrize("budget", [7, 20, 31])
+def test_the_budget_is_honoured_exactly(cra_cfg, budget):
+    """--budget N predicts exactly N candidates: below one population (2 x 5 = 10 members), at
+    two generations and in the middle of a generation (the earlier search ran 30 for 20)."""
+    before = Planted.calls
+    res = _planted(cra_cfg, budget=budget, seed=3)
+    assert len(res.evaluations) == budget
+    assert Planted.calls - before == budget
+    assert [e.index for e in res.evaluations] == list(range(budget))

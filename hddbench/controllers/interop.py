@@ -419,6 +419,46 @@ class MatSystem:
         return self.A, self.B, self.C, self.D
 
 
+_SAVE_V7 = ("Octave: [num, den] = tfdata(Cd, 'v'); save('-v7', 'c.mat', 'num', 'den', 'Ts'); "
+            "MATLAB: save c.mat num den Ts -v7")
+
+
+def _refuse_octave_text(where: str, key: str) -> None:
+    """Octave's default ``save`` format is text (``# Created by Octave ...``), not MAT."""
+    try:
+        with open(where, "rb") as fh:
+            head = fh.read(64)
+    except OSError:
+        return  # loadmat names a missing or unreadable file
+    if head.startswith((b"# Created by Octave", b"# name:")):
+        raise ConfigError(
+            "this is Octave's text format (the default of Octave's save), not a MAT file: save "
+            f"with -v7, e.g. {_SAVE_V7}", where, key)
+
+
+def _refuse_objects(data: dict[str, Any], names: dict[str, str], where: str, key: str) -> None:
+    """A ``tf``/``ss`` object saved as it is (a class object in the file) holds no plain
+    arrays hddbench can read: name it and say how to save its coefficients."""
+    wanted = set(names.values())
+    for name, value in data.items():
+        cls = getattr(value, "classname", None)  # an Octave/MATLAB old-style class object
+        if cls is None and type(value).__name__ == "MatlabOpaque":  # a MATLAB classdef object
+            cls = "MATLAB class"
+        if name.startswith("__") or cls is None:
+            continue
+        if name not in wanted and wanted & set(data):
+            continue  # the arrays asked for are there too: the object is not needed
+        if str(cls).lower() == "ss":
+            how = (f"its matrices as plain arrays, e.g. Octave [A, B, C, D] = ssdata({name}); "
+                   "save('-v7', 'c.mat', 'A', 'B', 'C', 'D', 'Ts')")
+        else:
+            how = (f"its coefficients as plain arrays, e.g. Octave [num, den] = tfdata({name}, "
+                   "'v'); save('-v7', 'c.mat', 'num', 'den', 'Ts')")
+        raise ConfigError(
+            f"variable '{name}' is a '{cls}' object (a control toolbox system saved as it is), "
+            f"which hddbench cannot read from a .mat file: save {how}", where, key)
+
+
 def load_mat_system(path: Any, variables: dict[str, str] | None = None,
                     key: str = "file") -> MatSystem:
     """Read a controller saved by MATLAB/Octave: ``num``/``den`` or ``A``, ``B``, ``C``, ``D``.
@@ -454,6 +494,7 @@ def load_mat_system(path: Any, variables: dict[str, str] | None = None,
             "variables",
         )
     names.update(variables or {})
+    _refuse_octave_text(where, key)
     try:
         data = loadmat(where, squeeze_me=False)
     except FileNotFoundError:
@@ -465,9 +506,11 @@ def load_mat_system(path: Any, variables: dict[str, str] | None = None,
             where,
             key,
         ) from None
-    except (OSError, ValueError, TypeError) as exc:
-        raise ConfigError(f"cannot read as a MATLAB .mat file ({exc})", where, key) from None
+    except (OSError, ValueError, TypeError, IndexError, KeyError) as exc:
+        raise ConfigError(f"cannot read as a MATLAB .mat file ({exc}); save it in MAT v7 "
+                          f"format: {_SAVE_V7}", where, key) from None
     held = sorted(k for k in data if not k.startswith("__"))
+    _refuse_objects(data, names, where, key)
 
     def get(role: str) -> NDArray[np.float64] | None:
         name = names[role]

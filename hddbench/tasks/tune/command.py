@@ -107,7 +107,10 @@ def run_tune_command(
                   highlight=False)
 
 def _print(result: Any, obj: Any, cons: list[Any], console: Console) -> None:
-    t = Table(title=f"tune: {len(result.evaluations)} evaluations in {result.search_s:.1f} s "
+    n = len(result.evaluations)
+    spent = (f"{n} evaluations (budget {result.budget})" if n == result.budget else
+             f"{n} evaluations (budget {result.budget}; the search converged first)")
+    t = Table(title=f"tune: {spent} in {result.search_s:.1f} s "
                     f"({result.rate:.1f} eval/s), {len(result.verified)} simulated in "
                     f"{result.verify_s:.1f} s")
     t.add_column("candidate")

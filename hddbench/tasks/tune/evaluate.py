@@ -138,6 +138,9 @@ class Evaluator:
         self._cache: dict[tuple[float, ...], Evaluation] = {}
         self.trace: list[Evaluation] = []
         self.started = time.perf_counter()
+        #: Evaluations allowed (``--budget``); a candidate asked for after them is not
+        #: evaluated: it scores as infeasible and is not in the trace.
+        self.limit: int | None = None
 
     def controller_spec(self, values: dict[str, float]) -> Any:
         """The validated controller spec with ``values`` put in."""
@@ -150,6 +153,9 @@ class Evaluator:
         hit = self._cache.get(key)
         if hit is not None:
             return hit
+        if self.limit is not None and len(self.trace) >= self.limit:
+            return Evaluation(-1, {}, margins=[_FAILED] * (1 + len(self.constraints)),
+                              error="not evaluated: the budget is spent")
         t0 = time.perf_counter()
         ev = Evaluation(len(self.trace), self.space.values(np.asarray(u, float)))
         try:

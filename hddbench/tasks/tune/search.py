@@ -7,8 +7,10 @@ infeasible one, two infeasible ones compare by violation).  The population inclu
 config's own values (``x0``), so the search starts from the design it improves.  Candidates are
 points of the unit cube (:mod:`.space`); ``--budget`` sets the evaluations: the population is
 ``popsize x d`` (``popsize`` = budget / (8 d) within [5, 15]), ``maxiter`` follows from the
-budget, and a callback stops the search at the first generation that reaches it (so a budget
-below one population is rounded up to the initial population and one generation).  Seeded
+budget, and the budget is honoured exactly: the evaluator predicts at most ``budget``
+candidates (the rest of the last generation, or of the initial population when the budget is
+smaller, scores as infeasible without a prediction) and a callback then stops; only a search
+that converges first (population spread below ``tol``) uses fewer.  Seeded
 and with deterministic evaluations, a re-run with the same ``--seed`` repeats the search exactly.
 
 The ``candidates`` best distinct feasible designs by prediction are then simulated by the normal
@@ -130,9 +132,10 @@ def tune(
         simulation.
     """
     ev = evaluator(cfg, space, objective, constraints)
+    ev.limit = budget
     d = space.dimension
     pop = popsize or int(np.clip(budget // (8 * d), 5, 15))
-    maxiter = max(1, budget // (pop * d) - 1)
+    maxiter = max(1, -(-budget // (pop * d)) - 1)  # generations enough to spend the budget
     t0 = time.perf_counter()
 
     def stop(*_: Any, **__: Any) -> bool:
