@@ -232,23 +232,37 @@ def plot_histograms(path: Path | None, pes_pct: NDArray, nrpe_pct: NDArray, labe
     return _save(fig, path)
 
 
+def _joined(f: NDArray, curves: NDArray, skip: int | None = None,
+            rows: Sequence[int] | None = None) -> tuple[NDArray, NDArray]:
+    """Every curve but ``curves[skip]`` (or the curves ``rows``) as one (x, y) pair, NaN
+    between curves: drawn as one artist (the same points, one draw call instead of one per
+    case)."""
+    if rows is None:
+        rows = [i for i in range(len(curves)) if i != skip]
+    x = np.tile(np.append(np.asarray(f, float), np.nan), len(rows))
+    y = np.concatenate([np.append(curves[i], np.nan) for i in rows]) if rows else x
+    return x, y
+
+
 def _case_lines(ax: Any, f: NDArray, curves: NDArray, nominal: int, labels: Sequence[str],
                 fn: Any, colour: str = "tab:blue", name: str = "",
                 stable: Sequence[bool] | None = None) -> None:
-    """Every case grey, the unstable ones red dashed (labelled UNSTABLE), the nominal on top."""
+    """Every case grey (one artist), the unstable ones red dashed (one artist, labelled
+    UNSTABLE), the nominal on top."""
     ok = [True] * len(curves) if stable is None else [bool(x) for x in stable]
-    for i, c in enumerate(curves):
-        if i != nominal:
-            ax.plot(f, fn(c), color="0.7" if ok[i] else "tab:red", lw=0.5,
-                    ls="-" if ok[i] else "--", zorder=1 if ok[i] else 2)
-    n_ok = sum(ok[i] for i in range(len(curves)) if i != nominal)
-    n_bad = len(curves) - 1 - n_ok
-    ax.plot([], [], color="0.7", lw=0.5, label=f"{name}other cases ({n_ok})")
-    if n_bad:
+    good = [i for i in range(len(curves)) if i != nominal and ok[i]]
+    bad = [i for i in range(len(curves)) if i != nominal and not ok[i]]
+    values = fn(curves)
+    if good:
+        ax.plot(*_joined(f, values, rows=good), color="0.7", lw=0.5, zorder=1)
+    if bad:
+        ax.plot(*_joined(f, values, rows=bad), color="tab:red", lw=0.5, ls="--", zorder=2)
+    ax.plot([], [], color="0.7", lw=0.5, label=f"{name}other cases ({len(good)})")
+    if bad:
         ax.plot([], [], color="tab:red", lw=0.5, ls="--",
-                label=f"{name}{UNSTABLE} cases ({n_bad})")
+                label=f"{name}{UNSTABLE} cases ({len(bad)})")
     tag = "" if ok[nominal] else f" ({UNSTABLE})"
-    ax.plot(f, fn(curves[nominal]), color=colour if ok[nominal] else "tab:red", lw=1.3, zorder=3,
+    ax.plot(f, values[nominal], color=colour if ok[nominal] else "tab:red", lw=1.3, zorder=3,
             label=f"{name}{labels[nominal]}{tag}")
 
 
@@ -267,10 +281,11 @@ def plot_bode(path: Path | None, f: NDArray, open_loop: NDArray, labels: Sequenc
     # phase wrapped into [-360, 0): a phase crossover is where a curve crosses -180
     phase = np.remainder(np.degrees(np.angle(open_loop)), 360.0) - 360.0
     ok = [True] * len(phase) if stable is None else [bool(x) for x in stable]
-    for i in range(len(phase)):
-        if i != nominal:
-            a2.plot(f, phase[i], color="0.7" if ok[i] else "tab:red", lw=0.5, ls="none",
-                    marker=".", ms=0.8)
+    for colour, rows in (("0.7", [i for i in range(len(phase)) if i != nominal and ok[i]]),
+                         ("tab:red", [i for i in range(len(phase)) if i != nominal and not ok[i]])):
+        if rows:
+            a2.plot(*_joined(f, phase, rows=rows), color=colour, lw=0.5, ls="none", marker=".",
+                    ms=0.8)
     a2.plot(f, phase[nominal], color="tab:blue" if ok[nominal] else "tab:red", ls="none",
             marker=".", ms=1.2)
     a2.axhline(-180.0, color="k", lw=0.6)
