@@ -14,6 +14,7 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -104,15 +105,19 @@ def test_figures_label_the_unstable_cases():
         plant={"set": "nss-v1", "cases": CASES}, revolutions=20)
 
     def legend(fig):
-        return [t.get_text() for ax in fig.axes if ax.get_legend()
-                for t in ax.get_legend().get_texts()]
+        legends = [ax.get_legend() for ax in fig.axes if ax.get_legend()] + list(fig.legends)
+        return [t.get_text() for lg in legends for t in lg.get_texts()]
 
     assert "UNSTABLE cases (1)" in legend(figures.bode_open_loop(run))
     sens = legend(figures.sensitivity(run))
     assert "S UNSTABLE cases (1)" in sens and "T UNSTABLE cases (1)" in sens
     cases = figures.cases(run)
-    assert "UNSTABLE: m05 k+0%" in legend(cases)
+    assert "UNSTABLE (ringed in its loop gain's colour)" in legend(cases)
+    assert cases.axes[1].get_xlabel() == "plant model\nUNSTABLE: m05 k+0%"
     assert "1/2 cases UNSTABLE" in cases.axes[0].get_title()
+    bode = figures.bode_open_loop(run)  # the worst-margin case is the only other stable one
+    assert not any(t.startswith("worst margin") for t in legend(bode))
+    assert [line.get_linestyle() for line in bode.axes[1].get_lines()][:1] != ["None"]
 
 
 def test_unstable_nominal_lists_the_figures_not_drawn(tmp_path):
@@ -250,3 +255,53 @@ def test_compare_warns_when_runs_differ(runs, tmp_path):
     assert "**Warning:** the runs differ in revolutions" in md
     same = _hddbench("compare", str(runs["a"]), str(runs["a"]), "--out", str(tmp_path / "c2"))
     assert same.returncode == 0 and "warning" not in same.stderr
+
+
+def test_run_figures_worst_margin_unwrapped_phase_cumulative_3sigma():
+    """bode_open_loop names the worst-margin case and draws the phase as unwrapped lines;
+    pes_psd carries the cumulative 3σ, ending near the PES 3σ; the histogram's 3σ is a legend
+    entry (no text under its line); controller_bode is C(z) (checked against np.polyval)."""
+    import hddbench
+    from hddbench import figures
+    from hddbench.controllers.pid import pid_coefficients
+    from hddbench.problems.nss_tf.figures import run_data
+    from hddbench.problems.nss_tf.report import controller_response, cumulative_3sigma
+
+    demo = {"kind": "discrete", "name": "demo", "stage1": DEMO["stage1"],
+            "stage2": DEMO["stage2"]}
+    run = hddbench.evaluate(demo, plant={"set": "nss-v1", "cases": CASES}, revolutions=40)
+
+    def legend(fig):
+        legends = [ax.get_legend() for ax in fig.axes if ax.get_legend()] + list(fig.legends)
+        return [t.get_text() for lg in legends for t in lg.get_texts()]
+
+    bode = figures.bode_open_loop(run)
+    m05 = run.metrics["cases"][1]
+    assert m05["max_sensitivity_db"] > run.metrics["cases"][0]["max_sensitivity_db"]
+    assert f"worst margin: m05 k+0% (|S|max {m05['max_sensitivity_db']:.1f} dB, GM " \
+        f"{m05['gain_margin_db']:.2f} dB, PM {m05['phase_margin_deg']:.1f}°)" in legend(bode)
+    phase = [ln for ln in bode.axes[1].get_lines() if ln.get_linestyle() == "-"
+             and len(ln.get_xdata()) > 100]
+    y = np.asarray(phase[0].get_ydata(), float)
+    assert -360 < y[0] <= 0 and np.nanmin(y) < -360  # unwrapped below one turn
+    psd = figures.pes_psd(run)
+    cum = [t for t in legend(psd) if t.startswith("cumulative 3σ, PES")]
+    an = run_data(run).analysis
+    c = cumulative_3sigma(an.psd_frequency_hz, an.psd_pes[0])
+    assert cum == [f"cumulative 3σ, PES (right axis): {c[-1]:.2f} %TP"]
+    assert c[-1] == pytest.approx(run.metrics["cases"][0]["pes_3sigma"], rel=0.05)
+    hist = figures.histograms(run)
+    assert all(not ax.texts for ax in hist.axes)
+    assert any(t.startswith("mean ± 3σ, 3σ = ") for t in legend(hist))
+    # the controller's response: a single-rate PID is its polynomial ratio in z
+    kp, ki, kd = 2 / 1665, 0.05 / 1665, 70 / 1665
+    pid = hddbench.evaluate({"kind": "pid", "name": "p", "kp": kp, "ki": ki, "kd": kd,
+                             "notch": False}, plant="nss-v1-nominal", revolutions=20)
+    data = run_data(pid)
+    f = np.array([10.0, 100.0, 1000.0, 5000.0])
+    resp, note = controller_response(data, f)
+    z = np.exp(2j * np.pi * f * data.analysis.sample_time)
+    num, den = pid_coefficients(kp, ki, kd)
+    np.testing.assert_allclose(resp, np.polyval(num, z) / np.polyval(den, z), rtol=1e-9)
+    assert note.startswith("single-rate")
+    assert "controller p" in figures.all_figures(pid)["controller_bode"].axes[0].get_title()

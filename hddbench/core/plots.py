@@ -28,6 +28,7 @@ __all__ = [
     "plot_psd",
     "plot_histograms",
     "plot_bode",
+    "plot_controller_bode",
     "plot_sensitivity",
     "plot_cases",
     "plot_hold_function",
@@ -145,9 +146,15 @@ def plot_psd(
     sources: dict[str, NDArray],
     label: str,
     nyquist_hz: float | None = None,
+    cumulative_3sigma: dict[str, NDArray] | None = None,
 ) -> Any:
-    """Welch PSD [dB re (%TP)^2/Hz] of the PES, the NRPE and each source's contribution."""
-    fig, ax = plt.subplots(figsize=(9, 5))
+    """Welch PSD [dB re (%TP)^2/Hz] of the PES, the NRPE and each source's contribution.
+
+    The NRPE is drawn over the PES (they differ at the RRO lines only, where the PES stands
+    out grey); the RRO's line peaks are light dots.  ``cumulative_3sigma`` (``"PES"``,
+    ``"NRPE"`` -> ``3 sqrt(int_0^f PSD)`` [%TP]) is drawn against the right axis.
+    """
+    fig, ax = plt.subplots(figsize=(9, 5.4))
     sel = f >= 10.0
     for name, p in sources.items():
         if not np.all(np.isfinite(p)):
@@ -155,22 +162,32 @@ def plot_psd(
         if name == "rro":  # periodic: a line spectrum, drawn as its peaks
             k = np.flatnonzero(sel[1:-1] & (p[1:-1] > p[:-2]) & (p[1:-1] >= p[2:])
                                & (p[1:-1] > 100 * np.median(p[sel]))) + 1
-            ax.plot(f[k], _pow_db(p[k]), ls="none", marker="o", ms=2.5, zorder=4,
-                    color=_SOURCE_COLOURS["rro"], label="rro alone (line peaks)")
+            ax.plot(f[k], _pow_db(p[k]), ls="none", marker="o", ms=2.0, zorder=1, alpha=0.35,
+                    mec="none", color=_SOURCE_COLOURS["rro"], label="rro alone (line peaks)")
             continue
-        ax.plot(f[sel], _pow_db(p[sel]), lw=0.6, alpha=0.9, color=_SOURCE_COLOURS.get(name),
+        ax.plot(f[sel], _pow_db(p[sel]), lw=0.6, alpha=0.8, color=_SOURCE_COLOURS.get(name),
                 label=f"{name} alone", zorder=1)
-    ax.plot(f[sel], _pow_db(psd_nrpe[sel]), lw=1.8, color="tab:blue", alpha=0.7, label="NRPE",
-            zorder=2)
-    ax.plot(f[sel], _pow_db(psd_pes[sel]), lw=0.6, color="k", label="PES", zorder=3)
+    ax.plot(f[sel], _pow_db(psd_pes[sel]), lw=0.8, color="0.45", label="PES", zorder=2)
+    ax.plot(f[sel], _pow_db(psd_nrpe[sel]), lw=0.7, color="tab:blue", label="NRPE", zorder=3)
     _freq_axis(ax, f[sel], nyquist_hz)
     ax.set_ylabel("PSD [dB re (%TP)$^2$/Hz]")
-    ax.set_title(f"PES spectrum (Welch, Hann, NFFT 16384, 50 % overlap), {label}")
+    ax.set_title(f"PES spectrum (Welch, Hann, NFFT 16384, 50 % overlap), {label}", fontsize=10)
     finite = _pow_db(psd_pes[sel])
     finite = finite[np.isfinite(finite)]
     if finite.size:
         ax.set_ylim(max(finite.min() - 10, finite.max() - 90), finite.max() + 8)
-    ax.legend(loc="lower left", fontsize=8, ncol=2)
+    handles, labels = ax.get_legend_handles_labels()
+    if cumulative_3sigma:
+        a2 = ax.twinx()
+        for (name, c), ls in zip(cumulative_3sigma.items(), ("-", "--"), strict=False):
+            a2.plot(f[sel], c[sel], color="k", lw=1.5, ls=ls, zorder=5,
+                    label=f"cumulative 3σ, {name} (right axis): {c[-1]:.2f} %TP")
+        a2.set_ylabel("cumulative 3σ [%TP]")
+        a2.set_ylim(0, 1.1 * max(float(np.nanmax(c)) for c in cumulative_3sigma.values()))
+        h2, l2 = a2.get_legend_handles_labels()
+        handles, labels = handles + h2, labels + l2
+    ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=8,
+              ncol=3, frameon=False)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -221,9 +238,10 @@ def plot_histograms(path: Path | None, pes_pct: NDArray, nrpe_pct: NDArray, labe
         mu = float(np.mean(x))
         ax.hist(x, bins=120, density=True, color="tab:blue", alpha=0.75)
         for v in (mu - s3, mu + s3):
-            ax.axvline(v, color="tab:red", ls="--", lw=1.2)
-        ax.text(0.02, 0.95, f"3σ = {s3:.3f} %TP", transform=ax.transAxes, va="top", fontsize=9,
-                color="tab:red")
+            ax.axvline(v, color="tab:red", ls="--", lw=1.2,
+                       label=f"mean ± 3σ, 3σ = {s3:.3f} %TP" if v < mu else None)
+        ax.set_ylim(0, ax.get_ylim()[1] * 1.18)  # room for the legend above the bars
+        ax.legend(loc="upper center", fontsize=8, framealpha=1.0)
         ax.set_xlabel(f"{name} [%TP]")
         ax.set_ylabel("probability density [1/%TP]")
         ax.set_title(f"{name}, {label}")
@@ -266,32 +284,54 @@ def _case_lines(ax: Any, f: NDArray, curves: NDArray, nominal: int, labels: Sequ
             label=f"{name}{labels[nominal]}{tag}")
 
 
+def _unwrapped_phase_deg(open_loop: NDArray) -> NDArray:
+    """Phase [deg] of each row unwrapped along frequency, shifted by whole turns so that it
+    starts in (-360, 0] at the lowest frequency (a display choice: the crossings are the same)."""
+    ph = np.degrees(np.unwrap(np.angle(np.atleast_2d(open_loop)), axis=-1))
+    return ph - 360.0 * np.ceil(ph[:, :1] / 360.0)
+
+
 def plot_bode(path: Path | None, f: NDArray, open_loop: NDArray, labels: Sequence[str],
               nominal: int, margins: dict[str, Any], nyquist_hz: float | None = None,
-              stable: Sequence[bool] | None = None) -> Any:
-    """Open loop ``L(e^{j w Ts})`` broken at the sampler: gain [dB] and phase [deg], all cases.
+              stable: Sequence[bool] | None = None, worst: int | None = None,
+              worst_text: str = "") -> Any:
+    """Open loop ``L(e^{j w Ts})`` broken at the sampler: gain [dB] and unwrapped phase [deg],
+    all cases.
 
     ``margins`` is the nominal case's analysis.json entry; its crossover and phase crossover are
-    marked.  ``stable`` (per case) draws the unstable cases red dashed, labelled UNSTABLE.
+    marked.  ``stable`` (per case) draws the unstable cases red dashed, labelled UNSTABLE;
+    ``worst`` (a case index) is drawn and named as the worst-margin case (``worst_text``:
+    its margins).  Phase crossovers are where a curve crosses -180 - k 360 deg (drawn).
     """
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7.4), sharex=True)
     _case_lines(a1, f, open_loop, nominal, labels, _db, stable=stable)
     a1.axhline(0.0, color="k", lw=0.6)
     a1.set_ylabel("|L| [dB]")
-    # phase wrapped into [-360, 0): a phase crossover is where a curve crosses -180
-    phase = np.remainder(np.degrees(np.angle(open_loop)), 360.0) - 360.0
+    phase = _unwrapped_phase_deg(open_loop)
     ok = [True] * len(phase) if stable is None else [bool(x) for x in stable]
-    for colour, rows in (("0.7", [i for i in range(len(phase)) if i != nominal and ok[i]]),
-                         ("tab:red", [i for i in range(len(phase)) if i != nominal and not ok[i]])):
+    for colour, ls, rows in (
+            ("0.7", "-", [i for i in range(len(phase)) if i not in (nominal, worst) and ok[i]]),
+            ("tab:red", "--", [i for i in range(len(phase))
+                               if i not in (nominal, worst) and not ok[i]])):
         if rows:
-            a2.plot(*_joined(f, phase, rows=rows), color=colour, lw=0.5, ls="none", marker=".",
-                    ms=0.8)
-    a2.plot(f, phase[nominal], color="tab:blue" if ok[nominal] else "tab:red", ls="none",
-            marker=".", ms=1.2)
-    a2.axhline(-180.0, color="k", lw=0.6)
-    a2.set_ylim(-360, 0)
-    a2.set_yticks(np.arange(-360, 1, 45))
-    a2.set_ylabel("phase of L [deg]")
+            a2.plot(*_joined(f, phase, rows=rows), color=colour, lw=0.5, ls=ls, zorder=1)
+    a2.plot(f, phase[nominal], color="tab:blue" if ok[nominal] else "tab:red", lw=1.3, zorder=3)
+    shown = [nominal]
+    if worst is not None and worst != nominal:
+        for ax, y in ((a1, _db(open_loop[worst])), (a2, phase[worst])):
+            ax.plot(f, y, color="tab:orange", lw=1.1, zorder=2,
+                    label=f"worst margin: {labels[worst]}" + (f" ({worst_text})"
+                                                              if worst_text else ""))
+        shown.append(worst)
+    lo = max(float(np.nanmin(phase[shown])), -1440.0)
+    hi = min(float(np.nanmax(phase[shown])), 90.0)
+    lo, hi = 45.0 * np.floor(lo / 45.0) - 45.0, 45.0 * np.ceil(hi / 45.0) + 15.0
+    for k in range(int(np.floor((-180.0 - hi) / 360.0)), int(np.ceil((-180.0 - lo) / 360.0)) + 1):
+        a2.axhline(-180.0 - 360.0 * k, color="k", lw=0.6)
+    a2.set_ylim(lo, hi)
+    step = 45 if hi - lo <= 540 else 90 if hi - lo <= 1080 else 180
+    a2.set_yticks(np.arange(np.ceil(lo / step) * step, hi + 1e-9, step))
+    a2.set_ylabel("phase of L, unwrapped [deg]")
     fc, pm = margins.get("crossover_hz"), margins.get("phase_margin_deg")
     fpc, gm = margins.get("phase_crossover_hz"), margins.get("gain_margin_db")
     text = []
@@ -303,10 +343,28 @@ def plot_bode(path: Path | None, f: NDArray, open_loop: NDArray, labels: Sequenc
         text.append(f"GM {gm:.2f} dB")
     if pm is not None:
         text.append(f"PM {pm:.1f}° at {margins.get('phase_margin_hz') or 0:.0f} Hz")
-    a1.set_title("open loop at the sampler (y/e), " + ", ".join(text), fontsize=10)
+    a1.set_title(f"open loop at the sampler (y/e); {labels[nominal]}: " + ", ".join(text),
+                 fontsize=10)
     a1.legend(loc="lower left", fontsize=8)
-    lo = np.nanpercentile(_db(open_loop[nominal]), 1)
-    a1.set_ylim(max(lo - 10, -80), np.nanmax(_db(open_loop[nominal])) + 10)
+    lo_db = np.nanpercentile(_db(open_loop[nominal]), 1)
+    a1.set_ylim(max(lo_db - 10, -80), np.nanmax(_db(open_loop[shown])) + 10)
+    for a in (a1, a2):
+        _freq_axis(a, f, nyquist_hz)
+    a1.set_xlabel("")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_controller_bode(path: Path | None, f: NDArray, response: NDArray, name: str,
+                         note: str = "", nyquist_hz: float | None = None) -> Any:
+    """The controller's frequency response ``C(e^{j w Ts})`` [dB re A/track] and its unwrapped
+    phase [deg] (``note``: what the response is, e.g. the single-rate equivalent of a hold)."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6.4), sharex=True)
+    a1.plot(f, _db(response), color="tab:green", lw=1.2)
+    a1.set_ylabel("|C| [dB re A/track]")
+    a1.set_title(f"controller {name}" + (f" ({note})" if note else ""), fontsize=10)
+    a2.plot(f, _unwrapped_phase_deg(response)[0], color="tab:green", lw=1.2)
+    a2.set_ylabel("phase of C, unwrapped [deg]")
     for a in (a1, a2):
         _freq_axis(a, f, nyquist_hz)
     a1.set_xlabel("")
@@ -371,40 +429,58 @@ def _range_with(data: NDArray, default: tuple[float, float]) -> tuple[float, flo
 def plot_cases(path: Path | None, cases: Sequence[dict[str, Any]], title: str) -> Any:
     """The toolbox's summary plot: NRPE 3 sigma and RPEpp [%TP] per model and loop gain.
 
-    y-ranges are the toolbox's [7, 10] and [10, 14] %TP, widened to show every value.
+    y-ranges are the toolbox's [7, 10] and [10, 14] %TP, widened to show every value.  An
+    unstable case is a red x at the bottom of its model's column, one row per loop gain (its
+    marker's edge in that gain's colour); the legend, with the list of unstable cases wrapped,
+    is below the axes, so that the axes keep the full width and every model stays visible.
     """
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    import textwrap
+
     gains = sorted({c["loop_gain"] for c in cases})
     markers = ["o", "s", "^", "v", "D", "P"]
     models = sorted({c["model"] for c in cases})
+    unstable = [c for c in cases if not c.get("stable", True)]
+    listed = textwrap.wrap(", ".join(c["label"] for c in unstable), 100)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7.0 + 0.16 * len(listed)), sharex=True,
+                                 layout="constrained")
+    colours = {}
     for gi, g in enumerate(gains):
         sel = [c for c in cases if c["loop_gain"] == g]
         x = [c["model"] for c in sel]
         for ax, key in ((a1, "nrpe_3sigma"), (a2, "rpe_pp")):
             y = [np.nan if c.get(key) is None else c[key] for c in sel]
-            ax.plot(x, y, marker=markers[gi % len(markers)], ls="-", lw=0.8,
-                    label=f"loop gain {(g - 1) * 100:+.0f} %")
-    unstable = [c for c in cases if not c.get("stable", True)]
+            (line,) = ax.plot(x, y, marker=markers[gi % len(markers)], ls="-", lw=0.8,
+                              label=f"loop gain {(g - 1) * 100:+.0f} %")
+            colours[g] = line.get_color()
     nrpe = np.array([np.nan if c.get("nrpe_3sigma") is None else c["nrpe_3sigma"] for c in cases])
     rpe = np.array([np.nan if c.get("rpe_pp") is None else c["rpe_pp"] for c in cases])
     a1.set_ylim(*_range_with(nrpe, TOOLBOX_NRPE_RANGE))
     a2.set_ylim(*_range_with(rpe, TOOLBOX_RPE_RANGE))
     for ax in (a1, a2):
-        if unstable:
-            lo, hi = ax.get_ylim()
-            ax.plot([c["model"] for c in unstable], [lo + 0.04 * (hi - lo)] * len(unstable),
-                    "x", color="tab:red", ms=9, mew=2, ls="none",
-                    label=f"{UNSTABLE}: " + ", ".join(c["label"] for c in unstable))
+        lo, hi = ax.get_ylim()
+        for gi, g in enumerate(gains):
+            bad = [c["model"] for c in unstable if c["loop_gain"] == g]
+            if bad:
+                ax.plot(bad, [lo + (0.04 + 0.05 * gi) * (hi - lo)] * len(bad), "x",
+                        color="tab:red", ms=8, mew=2, ls="none", zorder=4)
+                ax.plot(bad, [lo + (0.04 + 0.05 * gi) * (hi - lo)] * len(bad), "o", ms=11,
+                        mfc="none", mec=colours[g], mew=1.0, ls="none", zorder=3)
     a1.set_ylabel("NRPE 3σ [%TP]")
     a2.set_ylabel("RPEpp [%TP]")
     a2.set_xlabel("plant model")
     a2.set_xticks(models)
+    a2.set_xlim(models[0] - 0.5, models[-1] + 0.5)
     a1.set_title(title + (f" ({len(unstable)}/{len(cases)} cases {UNSTABLE}, marked x)"
                           if unstable else ""))
     for ax in (a1, a2):
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
+    handles, labels = a1.get_legend_handles_labels()
+    if unstable:
+        handles.append(plt.Line2D([], [], marker="x", color="tab:red", ms=8, mew=2, ls="none"))
+        labels.append(f"{UNSTABLE} (ringed in its loop gain's colour)")
+        a2.set_xlabel("plant model\n" + f"{UNSTABLE}: " + "\n".join(listed), fontsize=9)
+    fig.legend(handles, labels, loc="outside lower center", ncol=min(len(handles), 4),
+               fontsize=8, frameon=False)
     return _save(fig, path)
 
 

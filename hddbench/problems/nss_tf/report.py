@@ -48,7 +48,7 @@ __all__ = [
 #: Files the report writes into a run folder (hold_function.png only for multirate holds).
 REPORT_FILES = (
     "report.md", "pes_time.png", "pes_psd.png", "histograms.png", "bode_open_loop.png",
-    "sensitivity.png", "cases.png", "hold_function.png",
+    "controller_bode.png", "sensitivity.png", "cases.png", "hold_function.png",
 )
 #: Files a run folder needs for its report.
 RUN_INPUTS = (*REQUIRED_RUN_FILES, "pes.npz", "analysis.npz", "analysis.json")
@@ -158,9 +158,63 @@ def _rpe(pes: np.ndarray, start: int, sectors: int) -> tuple[np.ndarray, np.ndar
 
 #: The report's figures, in report order (file ``<name>.png``); see :func:`figures`.
 FIGURE_NAMES = (
-    "pes_time", "pes_psd", "histograms", "bode_open_loop", "sensitivity", "cases",
-    "hold_function", "generalized_hold",
+    "pes_time", "pes_psd", "histograms", "bode_open_loop", "controller_bode", "sensitivity",
+    "cases", "hold_function", "generalized_hold",
 )
+
+
+def cumulative_3sigma(f: np.ndarray, psd: np.ndarray) -> np.ndarray:
+    """``3 sqrt(int_0^f PSD df')`` [%TP] of a one-sided PSD [(%TP)^2/Hz] (trapezoid rule):
+    the 3σ of the signal's content below each frequency; its last value is the 3σ the PSD
+    holds (Welch's estimate of the variance, mean included)."""
+    p = np.nan_to_num(np.asarray(psd, float))
+    area = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(f))])
+    return 3.0 * np.sqrt(area)
+
+
+def worst_margin_case(data: RunData) -> tuple[int | None, str]:
+    """The stable case with the highest sensitivity peak |S|max (the smallest modulus margin
+    1/|S|max) and its margins as text; ``(None, "")`` without a stable case."""
+    cases = data.metrics["cases"]
+    peaks = [(c.get("max_sensitivity_db"), i) for i, c in enumerate(cases)
+             if c.get("stable") and c.get("max_sensitivity_db") is not None]
+    if not peaks:
+        return None, ""
+    i = max(peaks)[1]
+    c = cases[i]
+    parts = [f"|S|max {c['max_sensitivity_db']:.1f} dB"]
+    if c.get("gain_margin_db") is not None:
+        parts.append(f"GM {c['gain_margin_db']:.2f} dB")
+    if c.get("phase_margin_deg") is not None:
+        parts.append(f"PM {c['phase_margin_deg']:.1f}°")
+    return i, ", ".join(parts)
+
+
+def controller_response(data: RunData, f: np.ndarray) -> tuple[np.ndarray, str] | None:
+    """``C(e^{j 2 pi f Ts})`` [A/track] of the run's controller (design.json's state space) and
+    what it is: for a multirate hold the hold-weighted mean of its output rows, the single-rate
+    equivalent of :func:`hddbench.core.plots.plot_hold_function`.  None without a state space."""
+    from ...core.controller import Controller, HoldSchedule
+
+    ss = data.design.get("state_space")
+    if not isinstance(ss, dict) or "D" not in ss:
+        return None
+    segs = np.asarray(data.design.get("hold_schedule") or [1.0], float)
+    try:
+        ctrl = Controller(np.atleast_2d(np.asarray(ss.get("A") or np.zeros((0, 0)), float)),
+                          np.atleast_2d(np.asarray(ss.get("B") or np.zeros((0, 1)), float)),
+                          np.atleast_2d(np.asarray(ss.get("C") or np.zeros((len(segs), 0)),
+                                                   float)),
+                          np.atleast_2d(np.asarray(ss["D"], float)), data.analysis.sample_time,
+                          HoldSchedule(tuple(segs)))
+    except (ValueError, TypeError):
+        return None
+    rows = ctrl.frequency_response(f)
+    if rows.shape[0] != segs.size:
+        return None
+    note = ("single-rate: input -PES, output the current [A]" if segs.size == 1 else
+            f"hold-weighted mean of its {segs.size} hold segments: the single-rate equivalent")
+    return segs @ rows, note
 
 
 def undrawn_figures(data: RunData) -> list[tuple[str, str]]:
@@ -226,9 +280,12 @@ def figures(data: RunData, out: Path | None = None,
         draw("pes_time", f"PES with the RPE and the control input, {label}", plots.plot_pes_time,
              series["pes"], rpe, series["control"], hold_b, Ts, an.start, an.sectors, label)
         sources = {s: an.psd_sources[i] for i, s in enumerate(an.sources)}
-        draw("pes_psd", f"PES spectrum and each disturbance's contribution, {label}",
-             plots.plot_psd, an.psd_frequency_hz, an.psd_pes[nom], an.psd_nrpe[nom], sources,
-             label, nyq)
+        fp = an.psd_frequency_hz
+        cum = {"PES": cumulative_3sigma(fp, an.psd_pes[nom]),
+               "NRPE": cumulative_3sigma(fp, an.psd_nrpe[nom])}
+        draw("pes_psd", f"PES spectrum and each disturbance's contribution, with the cumulative "
+             f"3σ, {label}", plots.plot_psd, fp, an.psd_pes[nom], an.psd_nrpe[nom], sources,
+             label, nyq, cum)
         draw("histograms", f"NRPE and PES distributions with ±3σ, {label}",
              plots.plot_histograms, series["pes"][an.start:], nrpe, label,
              mcase.get("nrpe_3sigma"), mcase.get("pes_3sigma"))
@@ -237,8 +294,17 @@ def figures(data: RunData, out: Path | None = None,
     stable = [c.stable for c in an.cases]
     n_bad = stable.count(False)
     bad = f" ({n_bad}/{len(stable)} cases {UNSTABLE}, red dashed)" if n_bad else ""
-    draw("bode_open_loop", "open loop broken at the sampler, all cases" + bad, plots.plot_bode,
-         case.frequency_hz, L, labels, nom, case.margins.as_dict(), nyq, stable)
+    worst, worst_text = worst_margin_case(data)
+    named = f"; worst margin {labels[worst]} ({worst_text})" if worst is not None else ""
+    draw("bode_open_loop", "open loop broken at the sampler, all cases" + bad + named,
+         plots.plot_bode, case.frequency_hz, L, labels, nom, case.margins.as_dict(), nyq,
+         stable, worst, worst_text)
+    if want("controller_bode"):
+        response = controller_response(data, case.frequency_hz)
+        if response is not None:
+            draw("controller_bode", "the controller's frequency response",
+                 plots.plot_controller_bode, case.frequency_hz, response[0],
+                 str(data.design.get("name", "?")), response[1], nyq)
     draw("sensitivity", "S and T at the sampling instants (and the intersample gain of the "
          "nominal case)" + bad, plots.plot_sensitivity, case.frequency_hz, L, labels, nom,
          case.position, nyq, stable)
