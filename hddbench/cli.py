@@ -686,18 +686,20 @@ def _print_outcome(outcome: Any, full: bool) -> None:
         ):
             summ.add_column(head, justify="left" if head in ("figure", "metric") else "right")
         for f in (f for f in cmp.figures if f.scope != "case"):
+            scale, unit = (1e6, "µs") if f.unit == "s" else (1.0, f.unit)  # the delay margin
             summ.add_row(
                 f.scope,
                 f.metric,
-                f.unit,
+                unit,
                 f.better,
-                _sig(f.baseline, 5),
-                _sig(f.run, 5),
+                _sig(None if f.baseline is None else f.baseline * scale, 5),
+                _sig(None if f.run is None else f.run * scale, 5),
                 _pct(f),
-                _sig(f.allowed, 3),
+                _sig(None if f.allowed is None else f.allowed * scale, 3),
                 cmp.verdict(f.status),
             )
-        console.print(summ)
+        if summ.row_count:
+            console.print(summ)
         by_case: dict[str, list[Any]] = {}
         for f in (f for f in cmp.figures if f.scope == "case"):
             by_case.setdefault(f.case, []).append(f)

@@ -429,18 +429,24 @@ class FigureCheck:
         return f"case '{self.case}'" if self.scope == "case" else f"{self.scope} over cases"
 
     def describe(self) -> str:
-        """One line: metric, where, values, change and the allowed change."""
-        head = f"{self.metric} [{self.unit}, {self.better} is better] on {self.where}: "
+        """One line: metric, where, values, change and the allowed change (a figure in
+        seconds, the delay margin, shown in µs as every report shows it)."""
+        scale, unit = (1e6, "µs") if self.unit == "s" else (1.0, self.unit)
+        head = f"{self.metric} [{unit}, {self.better} is better] on {self.where}: "
         if self.baseline is None or self.run is None:
             side = "the run" if self.run is None else "the baseline"
             value = self.baseline if self.run is None else self.run
+            assert value is not None
             if self.status == "undefined":
-                return head + f"{value:.6g} on one side, undefined (None) in {side}: cannot judge"
-            return head + f"{value:.6g} on one side, undefined (None, the worst) in {side}"
+                return head + (f"{value * scale:.6g} on one side, undefined (None) in {side}: "
+                               "cannot judge")
+            return head + f"{value * scale:.6g} on one side, undefined (None, the worst) in {side}"
         rel = self.relative_change
         pct = f" ({100 * rel:+.2f} %)" if rel is not None else ""
+        assert self.allowed is not None
         return head + (
-            f"{self.baseline:.6g} -> {self.run:.6g}{pct}, allowed change {self.allowed:.3g}"
+            f"{self.baseline * scale:.6g} -> {self.run * scale:.6g}{pct}, allowed change "
+            f"{self.allowed * scale:.3g}"
         )
 
 

@@ -32,7 +32,7 @@ _FIGURE_HEADS = (
 _LOOP_HEADS = (
     ("gain_margin_db", "Gm [dB]"), ("phase_margin_deg", "Pm [deg]"), ("crossover_hz", "fc [Hz]"),
     ("bandwidth_hz", "Bw(S) [Hz]"), ("max_sensitivity_db", "\\|S\\|max [dB]"),
-    ("delay_margin_s", "DM [s]"),
+    ("delay_margin_s", "DM [µs]"),
 )
 
 
@@ -54,6 +54,18 @@ def _case_style(i: int, nominal: int) -> dict[str, Any]:
     return {"lw": 1.4 if i == nominal else 0.7, "ls": "--" if i >= 6 else "-"}
 
 
+_TEMPERATURE_COLOURS = {"LT": "tab:blue", "RT": "tab:green", "HT": "tab:red"}
+
+
+def _case_look(label: str, i: int) -> dict[str, Any]:
+    """Colour by temperature (LT, RT, HT) and line style by PZT gain (+0, +5, -5 %), so that
+    each of the nine cases can be told apart."""
+    words = label.split()
+    colour = next((c for t, c in _TEMPERATURE_COLOURS.items() if t in words), f"C{i % 10}")
+    style = "--" if "g+5%" in words else ":" if "g-5%" in words else "-"
+    return {"color": colour, "ls": style, "lw": 1.0}
+
+
 def _spectrum(path: Path, f: NDArray, curves: NDArray, labels: list[str], nominal: int,
               title: str, unit: str) -> None:
     plt = _plt()
@@ -71,29 +83,55 @@ def _spectrum(path: Path, f: NDArray, curves: NDArray, labels: list[str], nomina
     _save(fig, path)
 
 
+def fft_db_to_psd_nm2(spectrum_db: NDArray, fast_step: float, samples: int) -> NDArray:
+    """A stored section-8 spectrum ``20 log10 |X_k|`` of a signal in m (``X = rfft(x)`` of
+    ``samples`` values at ``fast_step`` s) as the one-sided periodogram ``2 |X_k|^2 dt / N``
+    [nm^2/Hz] (the same bins, so the same maxima over the log bands)."""
+    return 2.0 * 10.0 ** (np.asarray(spectrum_db, float) / 10.0) * fast_step / samples * 1e18
+
+
+def _psd_plot(path: Path, f: NDArray, psd: NDArray, labels: list[str], title: str) -> None:
+    """Every case's PSD [nm^2/Hz], told apart by :func:`_case_look`; legend on the right."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(10, 4.8))
+    for i, c in enumerate(np.atleast_2d(psd)):
+        ok = np.isfinite(c) & (c > 0)
+        ax.loglog(f[ok], c[ok], label=labels[i], **_case_look(labels[i], i))
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("PSD [nm$^2$/Hz]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5),
+              title="colour: temperature\nline: PZT gain", title_fontsize=8)
+    _save(fig, path)
+
+
 def _cases_plot(path: Path, metrics: dict[str, Any], source: dict[str, Any]) -> None:
+    """Bars from zero (so that their lengths compare honestly), each bar's value on it, and the
+    source's figure values as black dashes."""
     plt = _plt()
     cases = metrics["cases"]
     x = np.arange(len(cases))
     ids = [int(c.get("model", i + 1)) for i, c in enumerate(cases)]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, (key, head, ref_key, unit) in zip(axes, (
         ("yc_3sigma", "3σ(yc)", "three_sigma_yc_pctTW", "%TW"),
         ("ycp_max_abs", "max|ycp|", "max_abs_ycp_nm", "nm"),
     ), strict=True):
         vals = [np.nan if c.get(key) is None else c[key] for c in cases]
-        ax.bar(x, vals, color="tab:blue", label="hddbench")
+        bars = ax.bar(x, vals, color="tab:blue", label="hddbench")
+        ax.bar_label(bars, fmt="%.2f", fontsize=7, padding=2)
         ref = source.get(ref_key)
         if ref:
             ax.plot(x, [ref[i - 1] if 0 < i <= len(ref) else np.nan for i in ids], "k_",
                     ms=18, mew=2, label="source figure (±0.02)")
-        ax.set_xticks(x, [str(i) for i in ids])
+        ax.set_xticks(x, [c.get("label", str(i)) for c, i in zip(cases, ids, strict=True)],
+                      rotation=30, ha="right", fontsize=8)
         ax.set_xlabel("case")
         ax.set_ylabel(f"{head} [{unit}]")
         finite = [v for v in vals if np.isfinite(v)]
-        if finite:
-            ax.set_ylim(0.9 * min(finite), 1.05 * max(finite))
-        ax.legend(fontsize=8)
+        ax.set_ylim(0, 1.3 * max(finite) if finite else 1.0)
+        ax.legend(fontsize=8, loc="upper center", ncol=2)
         ax.grid(True, axis="y", alpha=0.3)
     _save(fig, path)
 
@@ -138,6 +176,13 @@ def _bode_paths(path: Path, an: IeejAnalysis) -> None:
 
 def _fmt(v: Any, digits: int = 3) -> str:
     return cell(v, digits, sci=(1e-2, 1e5))
+
+
+def _loop_fmt(name: str, v: Any) -> str:
+    """A loop figure as the NSS report shows it: the delay margin in µs (one decimal)."""
+    if name == "delay_margin_s" and v is not None:
+        return f"{v * 1e6:.1f}"
+    return _fmt(v)
 
 
 def _stable(v: Any) -> str:
@@ -194,7 +239,8 @@ def _markdown(run: dict[str, Any], config: dict[str, Any], metrics: dict[str, An
     rows.append(["**worst**", ""] + [_fmt(s["worst"].get(k)) for k, _ in _FIGURE_HEADS]
                 + ["", ""])
     out += [_table(head, rows), "", "## Loop (sum of both paths, broken at the sampler)", ""]
-    rows = [[c["label"]] + [_fmt(c.get(k)) for k, _ in _LOOP_HEADS] for c in metrics["cases"]]
+    rows = [[c["label"]] + [_loop_fmt(k, c.get(k)) for k, _ in _LOOP_HEADS]
+            for c in metrics["cases"]]
     out += [_table(["case"] + [h for _, h in _LOOP_HEADS], rows), "", "## Plots", ""]
     for name, caption in figs:
         out += [f"![{caption}]({name})", "", f"*{caption}*", ""]
@@ -212,9 +258,18 @@ def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
         (folder / name).unlink(missing_ok=True)
     labels, nom = an.labels, an.nominal
     figs: list[tuple[str, str]] = []
-    _spectrum(folder / "yc_spectrum.png", an.spectrum_hz, an.spectrum_yc, labels, nom,
-              "head position yc over the window (max over log bands)", "m")
-    figs.append(("yc_spectrum.png", "spectrum of yc, every case (plain FFT, section 8)"))
+    samples = int(metrics.get("window", {}).get("fast_samples") or 0)
+    if samples > 0:
+        _psd_plot(folder / "yc_spectrum.png", an.spectrum_hz,
+                  fft_db_to_psd_nm2(an.spectrum_yc, an.fast_step, samples), labels,
+                  f"head position yc over the window: periodogram 2|X|²Δt/N ({samples} fast "
+                  "samples), max over log bands")
+        figs.append(("yc_spectrum.png", "PSD of yc [nm²/Hz], every case (section 8's FFT as "
+                     "a periodogram)"))
+    else:  # a run folder without its window length: the stored FFT as it is
+        _spectrum(folder / "yc_spectrum.png", an.spectrum_hz, an.spectrum_yc, labels, nom,
+                  "head position yc over the window (max over log bands)", "m")
+        figs.append(("yc_spectrum.png", "spectrum of yc, every case (plain FFT, section 8)"))
     _spectrum(folder / "ycp_spectrum.png", an.spectrum_hz, an.spectrum_ycp, labels, nom,
               "PZT stroke ycp over the window (max over log bands)", "m")
     figs.append(("ycp_spectrum.png", "spectrum of the PZT stroke ycp, every case"))
