@@ -78,8 +78,12 @@ METRICS: dict[str, MetricInfo] = {
                                "track of the target (None: never settles)",
                                undefined_is_worst=True),
     "overshoot_track": MetricInfo("track", "lower", "largest excursion past the target"),
-    "residual_peak": MetricInfo("track", "lower", "peak |FFT| of the residual vibration (seek "
-                                "time + 10 ms, zero-padded to 2^14) in the resonance band"),
+    "residual_peak": MetricInfo("track", "lower", "peak |FFT| of the residual vibration in the "
+                                "resonance band, evseek's window: from the common start max(se) "
+                                "over the cases of one seek input and loop gain, 10 ms, "
+                                "zero-padded to 2^14"),
+    "residual_peak_own_start": MetricInfo("track", "lower", "the residual peak with each case's "
+                                          "window from its own seek time"),
     "control_peak_a": MetricInfo("A", "lower", "peak |control input|"),
     "control_rate_peak_a": MetricInfo("A", "lower", "largest change of the held control input "
                                       "between consecutive hold values"),

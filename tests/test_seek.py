@@ -213,6 +213,59 @@ def test_residual_spectrum_is_evseek_fftgain():
     assert abs(f[np.argmax(spec)] - 5000.0) < f[1]
 
 
+def test_residual_starts_at_the_groups_common_seek_index():
+    """evseek's seek_on = max(se) over the cases of one loop gain: a constructed known answer.
+
+    Loop gain 1.0: cases with own se = 101, 151, 201 (1-based) and one that never settles;
+    loop gain 1.05: one case with se = 121.  After its own se each case rings at a bin-centred
+    frequency f0, amplitude 0.09 until 0-based sample 200, then 0.02.  The common window of the
+    first group is samples 200 .. 200 + L - 1 (L = fix(W / dt) + 1 = 1025); the 0.02 cosine
+    cos(w (200 + j)) there has the closed-form DFT at f0:
+    0.01 |L + e^{-400 i w} (1 - e^{-2 i w L}) / (1 - e^{-2 i w})|.
+    """
+    from hddbench.seek.config import SeekSettings
+    from hddbench.seek.evaluate import evaluate_seek
+
+    dt, N, k0, L, n = 2.0**-20, 2**14, 1000, 1025, 6000
+    w = 2 * np.pi * k0 / N
+    m = np.arange(n)
+
+    def case(se: int, settles: bool = True) -> np.ndarray:
+        err = np.where(m < 200, 0.09, 0.02) * np.cos(w * m)
+        err[:se] = 0.5  # outside the band up to 1-based index se
+        if not settles:
+            err[-1] = 0.5
+        return 10.0 + err
+
+    pos = np.stack([case(101), case(151), case(201), case(300, settles=False), case(121)])[:, None]
+    gains = np.array([1.0, 1.0, 1.0, 1.0, 1.05])
+    settings = SeekSettings(residual_time_s=1024 * dt, fft_points=N,
+                            residual_band_hz=(1e3, 2e5))
+    ctrl = np.zeros_like(pos)
+    fig = evaluate_seek(pos, ctrl, ctrl, np.array([10.0]), np.ones(5, bool), dt, settings,
+                        groups=gains)
+    assert fig.seek_index[:, 0].tolist() == [101, 151, 201, n, 121]
+    assert fig.residual_start[:, 0].tolist() == [201, 201, 201, -1, 121]
+    f0 = k0 / (N * dt)
+    closed = 0.01 * abs(L + np.exp(-400j * w) * (1 - np.exp(-2j * w * L)) / (1 - np.exp(-2j * w)))
+    for c in (0, 1):  # the common window holds the 0.02 cosine only
+        assert fig.residual_peak[c, 0] == pytest.approx(closed, rel=1e-9)
+        assert fig.residual_peak_hz[c, 0] == pytest.approx(f0)
+    for c, own_at, common_at in ((0, 100, 200), (1, 150, 200), (2, 200, 200), (4, 120, 120)):
+        own = np.abs(np.fft.fft(pos[c, 0, own_at : own_at + L] - 10.0, N))[: N // 2]
+        common = np.abs(np.fft.fft(pos[c, 0, common_at : common_at + L] - 10.0, N))[: N // 2]
+        np.testing.assert_allclose(fig.spectrum_own_start[c, 0], own, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(fig.spectrum[c, 0], common, rtol=1e-9, atol=1e-12)
+    # the own start of case 0 sees 99 samples of the 0.09 ringing: about 0.09 * 99 / 2 more
+    assert fig.residual_peak_own_start[0, 0] > fig.residual_peak[0, 0] + 3.5
+    # alone at its loop gain, case 4's common start is its own
+    assert fig.residual_peak[4, 0] == fig.residual_peak_own_start[4, 0]
+    assert np.isnan(fig.residual_peak[3, 0]) and np.isnan(fig.residual_peak_own_start[3, 0])
+    # without groups all cases are one group: case 4 then starts at 201 too
+    one = evaluate_seek(pos, ctrl, ctrl, np.array([10.0]), np.ones(5, bool), dt, settings)
+    assert one.residual_start[4, 0] == 201
+
+
 # ------------------------------------------------------------------------------- FSC
 def _fsc(**kw):
     from hddbench.seek.config import FeedforwardSpec, FscFeedforward
@@ -463,17 +516,22 @@ def test_fsc_reference_plant_is_the_full_models_response():
 
 
 def test_seek_sweep_reproduces_the_run(tmp_path, twodof_run):
-    """`sweep --perturb nss-v2-seek` rebuilds the 54 cases: the same figures as simulate."""
+    """`sweep --perturb nss-v2-seek` rebuilds the 54 cases: the same figures as simulate.
+
+    In chunks of 7 cases: the residual's common start is still over all cases of a loop gain.
+    """
     out = tmp_path / "sweep"
     res = runner.invoke(app, ["sweep", str(CONFIGS / "experiments" / "seek-fsc-2dof.yaml"),
-                              "--perturb", "nss-v2-seek", "--out", str(out)])
+                              "--perturb", "nss-v2-seek", "--chunk-size", "7",
+                              "--out", str(out)])
     assert res.exit_code == 0, res.output
     rows = json.loads((out / "sweep.json").read_text())["rows"]
     ref = twodof_run.metrics["cases"]
     assert len(rows) == len(ref) == 108
     for a, b in zip(rows, ref):
         assert a["case"] == b["case"] and a["input"] == b["input"]
-        for m in ("seek_time_ms", "overshoot_track", "residual_peak", "control_peak_a"):
+        for m in ("seek_time_ms", "overshoot_track", "residual_peak", "residual_peak_own_start",
+                  "residual_start_ms", "control_peak_a"):
             assert a[m] == b[m]
     summ = json.loads((out / "summary.json").read_text())
     assert summ["by_input"]["fs-fsc 10 track"]["settled"] == 54

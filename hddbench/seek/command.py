@@ -14,7 +14,8 @@ __all__ = ["simulate_seek_command", "print_seek_table", "sweep_seek_command",
            "design_seek_command"]
 
 _HEADS = {"seek_time_ms": "seek [ms]", "overshoot_track": "overshoot [track]",
-          "residual_peak": "residual peak", "control_peak_a": "|u| max [A]",
+          "residual_peak": "residual peak", "residual_peak_own_start": "residual (own start)",
+          "control_peak_a": "|u| max [A]",
           "control_rate_peak_a": "|Δu| max [A]"}
 
 

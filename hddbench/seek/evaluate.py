@@ -6,11 +6,18 @@ On the output grid ``t_m = m dt`` (m = 0..n-1) with the target d:
   track); seek time = ``se dt``.  When the last sample is outside the band the case **never
   settles** within the simulation: reported as such, with no seek time;
 - **overshoot** [track]: ``max(y) - d`` (for a negative distance, ``d - min(y)``);
-- **residual vibration**: ``|FFT|`` of ``y - d`` over the 1-based samples ``se .. se +
-  fix(10 ms / dt)`` (evseek's ``y(seek_on:end_idx)``, cut at the end of the simulation),
-  zero-padded to 2^14 points, bins ``f = j / (2^14 dt)``, ``j < 2^13`` (evseek's ``fftgain``);
-  reported: its peak [track] and peak frequency [Hz] within ``residual_band_hz`` (default
-  1-20 kHz: the resonances, not the settling offset at DC);
+- **residual vibration** ``residual_peak`` (the default figure): ``|FFT|`` of ``y - d`` over
+  the 1-based samples ``s .. s + fix(10 ms / dt)`` (evseek's ``y(seek_on:end_idx)``, cut at the
+  end of the simulation), zero-padded to 2^14 points, bins ``f = j / (2^14 dt)``, ``j < 2^13``
+  (evseek's ``fftgain``), from the **common start** ``s = seek_on = max(se)`` over the cases
+  of one group: the toolbox calls evseek once per seek input and loop gain on all models'
+  responses (``seekdemo.m``; its readme: the spectrum from the time the 18 models settled
+  within the band).  The group of a case is its loop gain (``groups``); a case that never
+  settles has no residual figure and does not move its group's start.  Reported: the peak
+  [track] and its frequency [Hz] within ``residual_band_hz`` (default 1-20 kHz: the
+  resonances, not the settling offset at DC);
+- **own-start residual** ``residual_peak_own_start`` (the second figure): the same spectrum
+  and peak from each case's own ``se`` (hddbench's residual before issue 26);
 - **control peak** [A]: ``max |u|``; **control rate peak** [A]: the largest change between
   consecutive held input values (per Ts for a single-rate input, per Ts/2 behind the
   benchmark's notch stage).
@@ -22,18 +29,25 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["SEEK_METRICS", "SeekFigures", "evaluate_seek", "residual_spectrum", "summarise_seek"]
+__all__ = ["SEEK_METRICS", "SeekFigures", "common_start", "evaluate_seek", "residual_peak",
+           "residual_spectrum", "summarise_seek"]
 
 #: Figures judged by the regression gate (declared with units in hddbench.metrics.METRICS).
-SEEK_METRICS = ("seek_time_ms", "overshoot_track", "residual_peak", "control_peak_a",
-                "control_rate_peak_a")
+SEEK_METRICS = ("seek_time_ms", "overshoot_track", "residual_peak", "residual_peak_own_start",
+                "control_peak_a", "control_rate_peak_a")
 
 
 @dataclass
 class SeekFigures:
-    """Per (case, seek) figures, shape (C, I); NaN where undefined (never settled / unstable)."""
+    """Per (case, seek) figures, shape (C, I); NaN where undefined (never settled / unstable).
+
+    ``seek_index`` is each case's own 1-based ``se``, ``residual_start`` the 1-based start of
+    its residual window (its group's ``max(se)``; -1 where it has none); ``spectrum`` (C, I,
+    nf) is the common-start spectrum, ``spectrum_own_start`` the own-start one;
+    ``grid_step_s`` the output grid step [s].
+    """
 
     seek_index: NDArray[np.int64]
     settled: NDArray[np.bool_]
@@ -42,16 +56,24 @@ class SeekFigures:
     y_max_track: NDArray[np.float64]
     residual_peak: NDArray[np.float64]
     residual_peak_hz: NDArray[np.float64]
+    residual_peak_own_start: NDArray[np.float64]
+    residual_peak_own_start_hz: NDArray[np.float64]
     control_peak_a: NDArray[np.float64]
     control_rate_peak_a: NDArray[np.float64]
     spectrum: NDArray[np.float64]
+    spectrum_own_start: NDArray[np.float64]
     frequency_hz: NDArray[np.float64]
+    residual_start: NDArray[np.int64]
+    grid_step_s: float
 
 
 def residual_spectrum(
     err: NDArray[np.float64], start: int, dt: float, window_s: float, fft_points: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """evseek's ``fftgain`` of ``err[start : start + fix(window_s/dt) + 1]`` zero-padded."""
+    """evseek's ``fftgain`` of ``err[start : start + fix(window_s/dt) + 1]`` zero-padded.
+
+    ``start`` is 0-based (evseek's 1-based ``seek_on`` minus one).
+    """
     stop = start + int(np.fix(window_s / dt)) + 1
     seg = err[start:stop]
     if seg.size > fft_points:
@@ -61,9 +83,47 @@ def residual_spectrum(
     return spec, f
 
 
+def residual_peak(spec: NDArray[np.float64], freq: NDArray[np.float64],
+                  band_hz: tuple[float, float]) -> tuple[float, float]:
+    """Peak of ``spec`` [track] and its frequency [Hz] within ``band_hz`` (NaN: empty band)."""
+    band = np.flatnonzero((freq >= band_hz[0]) & (freq <= band_hz[1]))
+    if not band.size:
+        return np.nan, np.nan
+    j = int(band[np.argmax(spec[band])])
+    return float(spec[j]), float(freq[j])
+
+
+def common_start(seek_index: NDArray[np.int64], settled: NDArray[np.bool_],
+                 groups: ArrayLike) -> NDArray[np.int64]:
+    """evseek's ``seek_on = max(se)`` over the settled cases of each group, per seek input.
+
+    Parameters
+    ----------
+    seek_index, settled : ndarray (C, I)
+        Each case's own 1-based ``se`` and whether it settled.
+    groups : array_like (C,)
+        Cases with equal values share one start (the loop gain of each case).
+
+    Returns
+    -------
+    ndarray (C, I)
+        The 1-based start of each settled case's residual window; -1 where not settled.
+    """
+    g = np.round(np.asarray(groups, float), 12)
+    out = np.full(seek_index.shape, -1, dtype=np.int64)
+    for value in np.unique(g):
+        members = g == value
+        for i in range(seek_index.shape[1]):
+            sel = members & settled[:, i]
+            if sel.any():
+                out[sel, i] = int(np.max(seek_index[sel, i]))
+    return out
+
+
 def evaluate_seek(position: NDArray[np.float64], control: NDArray[np.float64],
                   control_steps: NDArray[np.float64], distances: NDArray[np.float64],
-                  simulated: NDArray[np.bool_], dt: float, settings: Any) -> SeekFigures:
+                  simulated: NDArray[np.bool_], dt: float, settings: Any,
+                  groups: ArrayLike | None = None) -> SeekFigures:
     """Every evseek figure of every (case, seek) (module docstring).
 
     Parameters
@@ -79,24 +139,33 @@ def evaluate_seek(position: NDArray[np.float64], control: NDArray[np.float64],
         Grid step [s].
     settings : SeekSettings
         ``settle_band_track``, ``residual_time_s``, ``fft_points``, ``residual_band_hz``.
+    groups : array_like (C,), optional
+        The group of each case for the common residual start (the loop gains); default: all
+        cases one group.
     """
     C, n_in, n = position.shape
     nf = settings.fft_points // 2
-    out = {k: np.full((C, n_in), np.nan) for k in ("seek_time_ms", "overshoot_track", "y_max_track",
-                                                 "residual_peak", "residual_peak_hz",
-                                                 "control_peak_a", "control_rate_peak_a")}
+    out = {k: np.full((C, n_in), np.nan) for k in (
+        "seek_time_ms", "overshoot_track", "y_max_track", "residual_peak", "residual_peak_hz",
+        "residual_peak_own_start", "residual_peak_own_start_hz", "control_peak_a",
+        "control_rate_peak_a")}
     se = np.full((C, n_in), -1, dtype=np.int64)
     settled = np.zeros((C, n_in), bool)
     spectrum = np.full((C, n_in, nf), np.nan)
+    spectrum_own = np.full((C, n_in, nf), np.nan)
     freq = np.arange(nf) / settings.fft_points / dt
-    lo, hi = settings.residual_band_hz
-    band = np.flatnonzero((freq >= lo) & (freq <= hi))
+    band = tuple(settings.residual_band_hz)
+
+    def spectrum_from(c: int, i: int, s1: int) -> NDArray[np.float64]:
+        err = position[c, i] - float(distances[i])
+        return residual_spectrum(err, max(s1 - 1, 0), dt, settings.residual_time_s,
+                                 settings.fft_points)[0]
+
     for c in np.flatnonzero(simulated):
         for i in range(n_in):
             d = float(distances[i])
             y = position[c, i]
-            err = y - d
-            outside = np.flatnonzero(~(np.abs(err) < settings.settle_band_track))
+            outside = np.flatnonzero(~(np.abs(y - d) < settings.settle_band_track))
             s1 = int(outside[-1]) + 1 if outside.size else 0  # evseek's 1-based se
             se[c, i] = s1
             sign = 1.0 if d > 0 else -1.0
@@ -109,14 +178,17 @@ def evaluate_seek(position: NDArray[np.float64], control: NDArray[np.float64],
                 continue  # never settles within the simulation
             settled[c, i] = True
             out["seek_time_ms"][c, i] = s1 * dt * 1e3
-            spec, _ = residual_spectrum(err, max(s1 - 1, 0), dt, settings.residual_time_s,
-                                        settings.fft_points)
-            spectrum[c, i] = spec
-            if band.size:
-                j = int(band[np.argmax(spec[band])])
-                out["residual_peak"][c, i] = float(spec[j])
-                out["residual_peak_hz"][c, i] = float(freq[j])
-    return SeekFigures(se, settled, spectrum=spectrum, frequency_hz=freq, **out)
+            spectrum_own[c, i] = spectrum_from(int(c), i, s1)
+            (out["residual_peak_own_start"][c, i],
+             out["residual_peak_own_start_hz"][c, i]) = residual_peak(spectrum_own[c, i], freq,
+                                                                      band)
+    start = common_start(se, settled, np.zeros(C) if groups is None else groups)
+    for c, i in zip(*np.nonzero(settled), strict=True):
+        spectrum[c, i] = spectrum_from(c, i, int(start[c, i]))
+        out["residual_peak"][c, i], out["residual_peak_hz"][c, i] = residual_peak(
+            spectrum[c, i], freq, band)
+    return SeekFigures(se, settled, spectrum=spectrum, spectrum_own_start=spectrum_own,
+                       frequency_hz=freq, residual_start=start, grid_step_s=dt, **out)
 
 
 def _value(v: float) -> float | None:
@@ -146,8 +218,11 @@ def summarise_seek(fig: SeekFigures, case_info: list[dict[str, Any]], input_labe
                 "distance_track": float(distances[i]), "stable": bool(simulated[c]),
                 "loop_stable": bool(stable[c]), "spectral_radius": float(spectral_radius[c]),
                 "settled": bool(fig.settled[c, i]),
+                "residual_start_ms": (float(fig.residual_start[c, i] * fig.grid_step_s * 1e3)
+                                      if fig.residual_start[c, i] >= 0 else None),
             }
-            for name in (*SEEK_METRICS, "residual_peak_hz", "y_max_track"):
+            for name in (*SEEK_METRICS, "residual_peak_hz", "residual_peak_own_start_hz",
+                         "y_max_track"):
                 row[name] = _value(getattr(fig, name)[c, i])
             rows.append(row)
 

@@ -96,15 +96,23 @@ def plot_seek_response(path: Path, t_s: NDArray, position: NDArray, loop_gains: 
 
 
 def plot_seek_residual(path: Path, f_hz: NDArray, spectrum: NDArray, loop_gains: NDArray,
-                       input_labels: Sequence[str], f_max_hz: float = 2e4) -> Path:
-    """|FFT| of the residual vibration (seek time + 10 ms), 0-20 kHz."""
+                       input_labels: Sequence[str], f_max_hz: float = 2e4,
+                       start_ms: NDArray | None = None) -> Path:
+    """|FFT| of the residual vibration (10 ms from its start), 0-20 kHz.
+
+    ``start_ms`` (C, I), when given, is the common start of each panel's window [ms] (one
+    value per panel: evseek's ``seek_on``), written in the panel's title.
+    """
     fig, panels = _panels(loop_gains, input_labels)
     m = f_hz <= f_max_hz
     for ax, i, lab, g, sel in panels:
         for c in sel:
             if np.all(np.isfinite(spectrum[c, i, m])):
                 ax.plot(f_hz[m] * 1e-3, spectrum[c, i, m], lw=0.8)
-        ax.set_title(f"{lab}, {_gain_title(g)}", fontsize=9)
+        note = ""
+        if start_ms is not None and np.any(np.isfinite(start_ms[sel, i])):
+            note = f", from {float(np.nanmax(start_ms[sel, i])):.3f} ms"
+        ax.set_title(f"{lab}, {_gain_title(g)}{note}", fontsize=9)
         ax.set_xlabel("frequency [kHz]")
         ax.set_ylabel("FFT gain [track]")
         ax.set_xlim(0, f_max_hz * 1e-3)

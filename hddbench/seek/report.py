@@ -3,7 +3,8 @@
 Files written into the run folder: ``report.md``, ``seek_control.png`` (control input of all
 cases), ``seek_response.png`` (head response near the target: 0-2 ms, target +- 0.5 track, the
 +-0.1 band and the seek time, one panel per loop gain), ``seek_residual.png`` (residual-
-vibration spectra, 0-20 kHz).
+vibration spectra, 0-20 kHz, from the common start of each seek input and loop gain: evseek's)
+and ``seek_residual_own_start.png`` (the same from each case's own seek time).
 """
 
 from __future__ import annotations
@@ -21,11 +22,14 @@ from .evaluate import SEEK_METRICS
 __all__ = ["SEEK_REPORT_FILES", "SEEK_RUN_INPUTS", "is_seek_run", "write_seek_report",
            "rebuild_seek_report", "compare_seek_runs"]
 
-SEEK_REPORT_FILES = ("report.md", "seek_control.png", "seek_response.png", "seek_residual.png")
+SEEK_REPORT_FILES = ("report.md", "seek_control.png", "seek_response.png", "seek_residual.png",
+                     "seek_residual_own_start.png")
 SEEK_RUN_INPUTS = ("run.json", "config.yaml", "metrics.json", "design.json", "seek.npz")
 
 _TITLES = {"seek_time_ms": "seek time [ms]", "overshoot_track": "overshoot [track]",
-           "residual_peak": "residual peak [track]", "control_peak_a": "control peak [A]",
+           "residual_peak": "residual peak [track]",
+           "residual_peak_own_start": "residual peak, own start [track]",
+           "control_peak_a": "control peak [A]",
            "control_rate_peak_a": "max |Δu| [A]"}
 
 
@@ -137,9 +141,12 @@ The toolbox's `evseek` (hddbench.seek.evaluate), on the output grid t = m dt:
 - **seek time** [ms]: se = the last 1-based index with |y − target| ≥ 0.1 track, seek time =
   se · dt; a case still outside the band at the end **never settles** (no seek time).
 - **overshoot** [track]: max y − target.
-- **residual vibration**: |FFT| of y − target over evseek's samples se .. se + fix(10 ms / dt),
-  zero-padded to 2^14 points; the **residual peak** is its maximum in the resonance band
-  (seek.residual_band_hz, default 1-20 kHz) and the frequency where it occurs.
+- **residual vibration**: |FFT| of y − target over evseek's samples s .. s + fix(10 ms / dt),
+  zero-padded to 2^14 points, from evseek's **common start** s = max(se) over the cases of one
+  seek input and loop gain (the time all models settled; a case that never settles is left
+  out); the **residual peak** is its maximum in the resonance band (seek.residual_band_hz,
+  default 1-20 kHz) and the frequency where it occurs. The **residual peak, own start** is the
+  same figure with each case's window from its own se (a second figure, not the toolbox's).
 - **control peak** [A]: max |u| of the commanded input (feedback + feedforward, before the loop
   gain and the delay); **max |Δu|** [A]: the largest change between consecutive held values (per
   Ts for a single-rate input, per Ts/2 behind the benchmark's notch stage).
@@ -181,13 +188,27 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
                       inputs)
     plot_seek_response(folder / "seek_response.png", t, pos, gains, inputs,
                        np.asarray(data["distances"], float), st, band)
-    plot_seek_residual(folder / "seek_residual.png", np.asarray(data["frequency_hz"], float),
-                       np.asarray(data["spectrum"], float), gains, inputs)
+    f_hz = np.asarray(data["frequency_hz"], float)
     figs = [("seek_control.png", "control input of all cases (0-2 ms)"),
             ("seek_response.png", "head response near the target, ±0.1 track band and the "
-             "worst seek time of each panel"),
-            ("seek_residual.png", "residual vibration: |FFT| of y − target from the seek time "
-             "to 10 ms later, zero-padded to 2^14 points")]
+             "worst seek time of each panel")]
+    if "spectrum_own_start" in data:  # a run made since the common start (issue 26)
+        start = np.asarray(data["residual_start"], float)
+        start_ms = np.where(start > 0, start * dt * 1e3, np.nan)
+        plot_seek_residual(folder / "seek_residual.png", f_hz, np.asarray(data["spectrum"],
+                           float), gains, inputs, start_ms=start_ms)
+        plot_seek_residual(folder / "seek_residual_own_start.png", f_hz,
+                           np.asarray(data["spectrum_own_start"], float), gains, inputs)
+        figs += [("seek_residual.png", "residual vibration (evseek): |FFT| of y − target from "
+                  "the time all cases of the panel settled (common start, in the title) to "
+                  "10 ms later, zero-padded to 2^14 points"),
+                 ("seek_residual_own_start.png", "residual vibration from each case's own "
+                  "seek time (second figure, not the toolbox's)")]
+    else:  # an older run: its one spectrum started at each case's own seek time
+        plot_seek_residual(folder / "seek_residual.png", f_hz, np.asarray(data["spectrum"],
+                           float), gains, inputs)
+        figs.append(("seek_residual.png", "residual vibration from each case's own seek time "
+                     "(a run made before the common start)"))
     parts = [
         _header(run, cfg, design, metrics, Ts, dt),
         "## Seek summary (worst over cases)\n\n" + _by_input(metrics),

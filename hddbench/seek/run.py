@@ -120,7 +120,7 @@ def run_seek(
     if progress is not None:
         progress(1, 1)
     fig = evaluate_seek(res.position, res.control, res.control_steps, res.distances,
-                        res.simulated, res.grid_step, s)
+                        res.simulated, res.grid_step, s, groups=[p.loop_gain for p in plants])
     metrics = summarise_seek(fig, case_info(plants), res.input_labels, res.distances,
                              res.stable, res.simulated, res.spectral_radius)
     metrics["units"] = {k: METRICS[k].unit for k in SEEK_METRICS}
@@ -137,7 +137,8 @@ def _zero(Ts: float) -> Controller:
 
 
 _CSV_COLS = ("case", "input", "model", "loop_gain", "distance_track", "stable", "settled",
-             *SEEK_METRICS, "residual_peak_hz", "y_max_track")
+             *SEEK_METRICS, "residual_peak_hz", "residual_peak_own_start_hz",
+             "residual_start_ms", "y_max_track")
 
 
 def _metrics_csv(path: Path, metrics: dict[str, Any]) -> None:
@@ -206,7 +207,9 @@ def write_seek_run(output: SeekOutput, out_dir: Path, *, force: bool = False,
             labels=np.array(res.labels), input_labels=np.array(res.input_labels),
             sample_time=res.sample_time, grid_step=res.grid_step, stable=res.stable,
             simulated=res.simulated, seek_index=fig.seek_index, settled=fig.settled,
-            spectrum=fig.spectrum.astype(np.float32), frequency_hz=fig.frequency_hz,
+            spectrum=fig.spectrum.astype(np.float32),
+            spectrum_own_start=fig.spectrum_own_start.astype(np.float32),
+            residual_start=fig.residual_start, frequency_hz=fig.frequency_hz,
             loop_gains=np.array([p.loop_gain for p in cfg.plants]),
         )
         run_info = provenance(cfg.hash, cfg.resolved(), output.started, kind="simulate",

@@ -9,6 +9,10 @@ does, and every perturbed case runs the seek path (:func:`hddbench.seek.simulate
 Folder: ``config.yaml``, ``perturbation.yaml``, ``sweep.csv`` / ``sweep.json`` (one row per
 case and seek input, with the swept parameters), ``summary.json`` (worst per seek input over
 the cases), ``design.json``, ``seek_sweep.png`` and ``run.json``.
+
+The residual peak's common start (evseek's ``max(se)``) is taken over all the sweep's cases at
+one loop gain, whatever the chunk size: each settled case's error after its own seek time is
+kept (float64, at most cases x inputs x grid points) until every chunk is in.
 """
 
 from __future__ import annotations
@@ -26,7 +30,14 @@ from ..output_folders import reserve
 from ..plants import PlantSet
 from ..results import atomic_directory, now_iso, provenance, write_json
 from .config import SeekConfig
-from .evaluate import SEEK_METRICS, evaluate_seek, summarise_seek
+from .evaluate import (
+    SEEK_METRICS,
+    common_start,
+    evaluate_seek,
+    residual_peak,
+    residual_spectrum,
+    summarise_seek,
+)
 from .simulate import simulate_seek
 
 __all__ = ["run_seek_sweep"]
@@ -75,6 +86,8 @@ def _run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, chunk_size: in
                           cfg.source, "disturbances")
     s = cfg.settings
     rows: list[dict[str, Any]] = []
+    tails: list[Any] = []  # per row: error from its own 0-based se - 1 on (None: not settled)
+    se_all: list[int] = []
     for start in range(0, len(cases), chunk_size):
         chunk = cases[start : start + chunk_size]
         plants = PlantSet(cfg.plants.name, tuple(c.plant() for c in chunk), cfg.plants.timing,
@@ -91,6 +104,13 @@ def _run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, chunk_size: in
         for row, case in zip(m["cases"], [c for c in chunk for _ in inputs], strict=True):
             row["parameters"] = dict(case.parameters)
             rows.append(row)
+        for c in range(len(chunk)):
+            for i in range(len(inputs)):
+                s1 = int(fig.seek_index[c, i])
+                se_all.append(s1)
+                tails.append(res.position[c, i, max(s1 - 1, 0):] - res.distances[i]
+                             if fig.settled[c, i] else None)
+    _common_start_residuals(rows, tails, se_all, len(inputs), res.grid_step, s)
     by_input: dict[str, Any] = {}
     for si in inputs:
         sel = [r for r in rows if r["input"] == si.label]
@@ -133,10 +153,33 @@ def _run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, chunk_size: in
     return summary
 
 
+def _common_start_residuals(rows: list[dict[str, Any]], tails: list[Any], se: list[int],
+                            n_inputs: int, dt: float, settings: Any) -> None:
+    """Set each row's ``residual_peak`` from its loop gain's common start over all cases."""
+    if not rows:
+        return
+    se_arr = np.array(se, dtype=np.int64).reshape(-1, n_inputs)
+    settled = np.array([t is not None for t in tails]).reshape(-1, n_inputs)
+    gains = [r["loop_gain"] for r in rows[::n_inputs]]
+    start = common_start(se_arr, settled, gains)
+    for k, (row, tail) in enumerate(zip(rows, tails, strict=True)):
+        c, i = divmod(k, n_inputs)
+        if tail is None:
+            continue
+        s1 = int(start[c, i])
+        offset = max(s1 - 1, 0) - max(int(se_arr[c, i]) - 1, 0)  # into the tail, 0-based
+        spec, f = residual_spectrum(tail, offset, dt, settings.residual_time_s,
+                                    settings.fft_points)
+        peak, peak_hz = residual_peak(spec, f, tuple(settings.residual_band_hz))
+        row["residual_peak"] = peak if np.isfinite(peak) else None
+        row["residual_peak_hz"] = peak_hz if np.isfinite(peak_hz) else None
+        row["residual_start_ms"] = s1 * dt * 1e3
+
+
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
     params = sorted({k for r in rows for k in r["parameters"]})
     cols = ["case", "input", "model", "loop_gain", "stable", "settled", *SEEK_METRICS,
-            "residual_peak_hz", *params]
+            "residual_peak_hz", "residual_peak_own_start_hz", "residual_start_ms", *params]
     with path.open("w", newline="") as fh:
         wr = csv.writer(fh)
         wr.writerow(cols)
