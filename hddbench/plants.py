@@ -32,6 +32,7 @@ __all__ = [
     "NSS_TIMING",
     "NSS_LOOP_GAINS",
     "NSS_SEEK_LOOP_GAINS",
+    "NSS_SEEK_TOOLBOX_LOOP_GAINS",
     "nss_seek_nominal",
 ]
 
@@ -390,8 +391,12 @@ def nss_nominal(version: int = 1) -> Plant:
 # The benchmark's second problem, short seeking (BENCHMARK.md "The second problem")
 # ---------------------------------------------------------------------------------------------
 
-#: Loop-gain set of the seek problem: 1 + DeltaKp, DeltaKp = [0, +5, -5] %.
+#: Loop-gain set of the seek problem: 1 + DeltaKp, DeltaKp = [0, +5, -5] % (the short-seeking
+#: readme, ``example2/00Readme.txt``).
 NSS_SEEK_LOOP_GAINS = (1.0, 1.05, 0.95)
+#: The toolbox's own loop-gain set, ``DeltaKp = [0, 10, -10] / 100`` in ``hdd_plantparam_v2.m``
+#: (the Ver.2 parameter file the seek demo loads): the ``nss-v2-seek-10pct`` plant set.
+NSS_SEEK_TOOLBOX_LOOP_GAINS = NSS_LOOP_GAINS
 
 
 def _rigid_body(modes: ModalParameters) -> ModalParameters:
@@ -407,7 +412,7 @@ def nss_seek_nominal() -> Plant:
     return replace(_modal_plant(rigid, NSS_V2_KF, 1, 1.0, {}), label="Pn seek")
 
 
-def _nss_seek_set(name: str, loop_gains: Sequence[float]) -> PlantSet:
+def _nss_seek_set(name: str, loop_gains: Sequence[float], note: str = "") -> PlantSet:
     plants = tuple(
         _modal_plant(_rigid_body(modes), NSS_V2_KF, m + 1, g, extra)
         for m, (modes, extra) in enumerate(nss_v2_models())
@@ -418,7 +423,8 @@ def _nss_seek_set(name: str, loop_gains: Sequence[float]) -> PlantSet:
         plants,
         NSS_TIMING,
         nss_seek_nominal(),
-        f"NSS seek problem: 18 Ver.2 models with a rigid-body mode x {len(loop_gains)} loop gains",
+        f"NSS seek problem: 18 Ver.2 models with a rigid-body mode x {len(loop_gains)} loop gains"
+        + note,
     )
 
 
@@ -470,6 +476,9 @@ _PLANT_SETS = {
     "cra-2nd-order": _cra_second_order,
     "double-integrator": _double_integrator_set,
     "nss-v2-seek": lambda: _nss_seek_set("nss-v2-seek", NSS_SEEK_LOOP_GAINS),
+    "nss-v2-seek-10pct": lambda: _nss_seek_set(
+        "nss-v2-seek-10pct", NSS_SEEK_TOOLBOX_LOOP_GAINS,
+        ": 0, +10, -10 % (the toolbox's DeltaKp; the seek readme says +-5 %)"),
     "nss-v2-seek-nominal": lambda: _single(
         "nss-v2-seek-nominal", nss_seek_nominal(), NSS_TIMING, "seek design model: 1/s^2 + delay"
     ),
@@ -500,7 +509,8 @@ def load_plant_set(name: str) -> PlantSet:
     name : str
         One of :func:`plant_set_names`: ``nss-v1`` (30 cases), ``nss-v2`` (54 cases),
         ``nss-v1-nominal``, ``nss-v2-nominal``, ``cra-2nd-order``, ``double-integrator``,
-        ``nss-v2-seek`` (54 seek cases), ``nss-v2-seek-nominal`` (its design model),
+        ``nss-v2-seek`` (54 seek cases at 0, +5, -5 %), ``nss-v2-seek-10pct`` (the same
+        models at the toolbox's 0, +10, -10 %), ``nss-v2-seek-nominal`` (its design model),
         ``ieej-ds`` (the IEEJ dual-stage benchmark's 9 cases), ``ieej-ds-exact-dc``.
 
     Raises

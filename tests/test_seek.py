@@ -98,6 +98,22 @@ def _evseek(y: np.ndarray, target: float, dt: float) -> tuple[float, float]:
 
 
 # ------------------------------------------------------------------------------- plants
+def test_seek_plant_set_at_the_toolbox_loop_gains():
+    """nss-v2-seek-10pct: the 18 seek models at hdd_plantparam_v2.m's DeltaKp = [0, 10, -10] %."""
+    ps, ref = load_plant_set("nss-v2-seek-10pct"), load_plant_set("nss-v2-seek")
+    assert len(ps) == 54 and ps.timing == ref.timing
+    assert [p.loop_gain for p in ps[:3]] == [1.0, 1.1, 0.9]
+    for a, b in zip(ps, ref, strict=True):  # same models, model-major order
+        assert a.model == b.model
+        for m in ("A", "B", "C"):
+            np.testing.assert_array_equal(getattr(a, m), getattr(b, m))
+        assert a.loop_gain - 1.0 == pytest.approx(2 * (b.loop_gain - 1.0), abs=1e-15)
+    res = runner.invoke(app, ["list"])
+    assert res.exit_code == 0 and "nss-v2-seek-10pct" in res.output
+    cfg = yaml.safe_load((CONFIGS / "plants" / "nss-v2-seek-10pct.yaml").read_text())
+    assert cfg["set"] == "nss-v2-seek-10pct"
+
+
 def test_seek_plant_set():
     ps = load_plant_set("nss-v2-seek")
     assert len(ps) == 54

@@ -53,7 +53,8 @@ __all__ = [
 ]
 
 #: The benchmark's own perturbation sets (names of :func:`hddbench.plants.load_plant_set`).
-NAMED_SETS = ("nss-v1", "nss-v2", "nss-v2-seek", "ieej-ds", "ieej-ds-exact-dc")
+NAMED_SETS = ("nss-v1", "nss-v2", "nss-v2-seek", "nss-v2-seek-10pct", "ieej-ds",
+              "ieej-ds-exact-dc")
 #: Monte Carlo spread laws: delta [%] ~ U(-w, w) or N(0, w^2).
 DISTRIBUTIONS = ("uniform", "normal")
 QUANTITIES = ("loop_gain", "fn", "zeta", "gain")
