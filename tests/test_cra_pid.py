@@ -523,3 +523,30 @@ def test_pid_gains_transfer_function():
     assert np.polyval(num, s) / np.polyval(den, s) == pytest.approx(
         2.0 + 3.0 / s + 5.0 * 7.0 * s / (s + 7.0)
     )
+
+
+def _cra_experiment(k: float, sensor_scale: float) -> dict:
+    return {"name": "cra-study", "plant": "nss-v1",
+            "disturbances": {"sensor": {"scale": sensor_scale}},
+            "controller": {"kind": "cra-pid", "name": "c", "plant": "nss-v1", "tau": TAU,
+                           "alpha": list(ALPHA), "k": k, "scaling": "paper-eq39",
+                           "notch": True},
+            "simulation": {"revolutions": 1000, "seeds": 1, "seed": 0,
+                           "intersample_points": 1}}
+
+
+def test_cra_table_offset_is_one_sensor_noise_intensity():
+    """benchmarks/study_cra_table.py's finding, by the predictor on the nominal case.
+
+    As specified (sensor 1-sigma 1.5e-2 track) NRPE 3sigma is 7.6 % (k = 1) and 10.1 % (k =
+    1.25) below the paper's 9.95 / 8.94 %TP; one sensor-noise scale, 1.263 (1.9e-2 track),
+    puts both within 0.6 % (the study: no single torque or flutter scale fits both gains).
+    """
+    from hddbench.api import predict
+
+    paper = {1.0: 9.95, 1.25: 8.94}
+    for k, target in paper.items():
+        spec = predict(_cra_experiment(k, 1.0), cases="0").metrics["cases"][0]["nrpe_3sigma"]
+        fit = predict(_cra_experiment(k, 1.263), cases="0").metrics["cases"][0]["nrpe_3sigma"]
+        assert 0.07 < 1 - spec / target < 0.11
+        assert abs(fit / target - 1) < 0.007
