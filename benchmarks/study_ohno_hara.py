@@ -16,9 +16,13 @@ would give). Columns:
 * ``sig_nu``, ``sig_u``: ``sigma_max(M - Btilde Hc)`` (eqs. (7)-(10), principal coordinates)
   for that split and for the uniform one, and ``ratio`` (the paper: 0.080 / 0.367 = 0.22).
 
-A variant the designer cannot solve is a row with the designer's reason.
+A variant the designer cannot solve is a row with the designer's reason. The last block
+(``FINITE_HOLD``, issue 26) designs over a finite-dimensional hold ``H(t) = Cc e^{Dc t} Bc``
+(``hold_basis``, :mod:`hddbench.controllers.sdhinf.finite_hold`); there ``order`` is the
+controller's (its outputs are the hold's coordinates).
 
-Run: ``python benchmarks/study_ohno_hara.py`` (add ``--markdown`` for a README table).
+Run: ``python benchmarks/study_ohno_hara.py`` (add ``--markdown`` for a README table,
+``--rows finite-hold`` for the finite-dimensional hold's rows only).
 Why a script and not ``hddbench design --study``: the study is a research question about one
 paper, not a user workflow; every variant is a designer key, so a user who wants one row as a
 controller writes that key into a config and runs ``hddbench design`` on it.
@@ -95,6 +99,34 @@ VARIANTS += [
 ]
 
 
+#: The finite-dimensional hold H(t) = Cc e^{Dc t} Bc (the paper's eq. (7); issue 26): the
+#: synthesis over the span of n_h functions instead of free values on the 32 cells, on the
+#: shipped paper config. Does Fig. 6's shape (flat to 0.7 Ts) or the 0.74/0.16/0.05/0.05
+#: split emerge for some basis and order?
+FINITE_HOLD: list[tuple[str, dict[str, Any]]] = [
+    ("free hold on 32 cells (as shipped)", {}),
+    *[(f"polynomial basis, n_h = {n}", {"hold_basis": {"kind": "polynomial", "order": n}})
+      for n in (1, 2, 3, 4, 6)],
+    ("adjoint basis B2' e^{A'(1-t)} (n_h = 7)", {"hold_basis": {"kind": "adjoint"}}),
+    ("adjoint basis, 3 leading functions", {"hold_basis": {"kind": "adjoint", "order": 3}}),
+    ("LQ Hamiltonian basis (n_h = 14)", {"hold_basis": {"kind": "hamiltonian"}}),
+    ("LQ Hamiltonian basis, 6 leading functions",
+     {"hold_basis": {"kind": "hamiltonian", "order": 6}}),
+    ("LQ Hamiltonian basis, 4 leading functions",
+     {"hold_basis": {"kind": "hamiltonian", "order": 4}}),
+    ("LQ Hamiltonian basis, z1 = eta u (original reading)",
+     {**ORIGINAL, "effort": 0.0, "hold_basis": {"kind": "hamiltonian"}}),
+    ("LQ Hamiltonian basis, effort 0.001",
+     {"effort": 0.001, "hold_basis": {"kind": "hamiltonian"}}),
+    ("LQ Hamiltonian basis, effort 0.1", {"effort": 0.1, "hold_basis": {"kind": "hamiltonian"}}),
+    ("flat-then-rise basis 1, e^{10 t} (n_h = 2)",
+     {"hold_basis": {"kind": "matrix", "dc": [[0.0, 0.0], [0.0, 10.0]], "cc": [1.0, 1.0]}}),
+    ("flat-then-rise basis 1, t, e^{20 t} (n_h = 3)",
+     {"hold_basis": {"kind": "matrix", "dc": [[0.0, 1.0, 0.0], [0.0, 0.0, 0.0],
+                                              [0.0, 0.0, 20.0]], "cc": [1.0, 0.0, 1.0]}}),
+]
+
+
 def paper_config() -> dict[str, Any]:
     """The paper config's controller keys (without the experiment-level ``plant``)."""
     raw = yaml.safe_load(CONFIG.read_text())
@@ -165,7 +197,11 @@ def main(argv: list[str] | None = None) -> int:
     """Print the study table (one row per variant) and the total time."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    parser.add_argument("--rows", choices=("all", "assumptions", "finite-hold"), default="all",
+                        help="the one-assumption rows, the finite-dimensional hold rows, or both")
     args = parser.parse_args(argv)
+    rows = {"all": VARIANTS + FINITE_HOLD, "assumptions": VARIANTS,
+            "finite-hold": FINITE_HOLD}[args.rows]
     base = paper_config()
     start = time.perf_counter()
     if args.markdown:
@@ -179,9 +215,9 @@ def main(argv: list[str] | None = None) -> int:
                                            "split": [0.74, 0.16, 0.05, 0.05], "sig_nu": 0.080,
                                            "sig_u": 0.367, "ratio": 0.080 / 0.367},
                   args.markdown), flush=True)
-    for label, changes in VARIANTS:
+    for label, changes in rows:
         print(_format(label, study_row(base, changes), args.markdown), flush=True)
-    print(f"\n{len(VARIANTS)} variants in {time.perf_counter() - start:.1f} s "
+    print(f"\n{len(rows)} variants in {time.perf_counter() - start:.1f} s "
           "(shared 2-core machine)", file=sys.stderr)
     return 0
 

@@ -8,14 +8,22 @@ for the interconnection of :mod:`.generalised_plant`; ``eps`` and ``sensor_noise
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from .generalised_plant import WeightParameters
 from .holds import parse_implementation
 
-__all__ = ["SdhinfConfig", "WtSection", "DesignModel", "STANDARD_IMPLEMENTATIONS"]
+__all__ = ["SdhinfConfig", "WtSection", "DesignModel", "HoldBasis", "STANDARD_IMPLEMENTATIONS"]
 
 #: Implementations tabulated in every design's ``info["implementations"]``.
 STANDARD_IMPLEMENTATIONS = ("ghf", "uniform-2", "uniform-4", "nonuniform-4", "single-rate")
@@ -60,6 +68,31 @@ class DesignModel(BaseModel):
                 )
             if any(not (z > 0 and math.isfinite(z)) for z in self.zeta):
                 raise ValueError(f"damping ratios must be finite and > 0, got {self.zeta}")
+        return self
+
+
+class HoldBasis(BaseModel):
+    """A finite-dimensional generalized hold ``H(t) = Cc e^{Dc t} Bc`` (:mod:`.finite_hold`).
+
+    ``kind``: ``polynomial`` (degree < ``order``), ``adjoint`` / ``hamiltonian`` (built from
+    the generalised plant; ``order`` keeps that many leading functions, default all) or
+    ``matrix`` (``dc`` [1/Ts, time normalised to Ts] and ``cc`` given).
+    """
+
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["polynomial", "adjoint", "hamiltonian", "matrix"]
+    order: int | None = Field(None, ge=1, le=64, description="n_h (polynomial: required)")
+    dc: list[list[float]] | None = Field(None, description="Dc, n_h x n_h [1/Ts] (matrix)")
+    cc: list[float] | None = Field(None, description="Cc, n_h values (matrix)")
+
+    @model_validator(mode="after")
+    def _complete(self) -> HoldBasis:
+        if self.kind == "polynomial" and self.order is None:
+            raise ValueError("a polynomial hold basis needs its order (the number of functions)")
+        if self.kind == "matrix" and (self.dc is None or self.cc is None):
+            raise ValueError("a matrix hold basis needs dc (n_h x n_h) and cc (n_h values)")
+        if self.kind != "matrix" and (self.dc is not None or self.cc is not None):
+            raise ValueError(f"dc and cc belong to a matrix hold basis, not to '{self.kind}'")
         return self
 
 
@@ -117,6 +150,10 @@ class SdhinfConfig(BaseModel):
     )
     # lifting and synthesis
     cells: int = Field(32, ge=1, description="Nf hold/w cells per period (at most 128)")
+    hold_basis: HoldBasis | None = Field(
+        None, description="finite-dimensional hold H(t) = Cc e^{Dc t} Bc (default: free on the "
+        "Nf cells)"
+    )
     gamma_factor: float = Field(1.02, ge=1.0, description="design gamma / gamma_opt")
     gamma_rtol: float = Field(1e-4, gt=0, lt=0.1, description="bisection tolerance (relative)")
     minreal_tol: float = Field(
@@ -130,6 +167,15 @@ class SdhinfConfig(BaseModel):
     )
     min_segment: float = Field(0.05, gt=0, lt=1, description="shortest segment [Ts]")
     table: bool = Field(True, description="tabulate every standard implementation in info")
+
+    @model_serializer(mode="wrap")
+    def _without_default_hold(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """The dump of a config without ``hold_basis`` is the one from before the key existed
+        (config hashes of existing experiments unchanged)."""
+        data: dict[str, Any] = handler(self)
+        if data.get("hold_basis") is None:
+            data.pop("hold_basis", None)
+        return data
 
     @field_validator("cells")
     @classmethod

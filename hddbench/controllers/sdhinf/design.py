@@ -26,6 +26,7 @@ from ._threads import single_threaded_blas
 from .config import STANDARD_IMPLEMENTATIONS, SdhinfConfig
 from .coordinates import hold_flatness, principal_hold, state_covariance
 from .design_model import build_design_model
+from .finite_hold import FiniteHold, finite_hold
 from .generalised_plant import build_generalised_plant
 from .holds import (
     HoldQuality,
@@ -63,6 +64,17 @@ def lifted_problem(
     return HinfProblem.from_lifted(
         lift_sampled_data(plant, period, uniform_boundaries(cells), hold)
     )
+
+
+def with_hold_basis(problem: HinfProblem, S: NDArray[np.float64]) -> HinfProblem:
+    """The lifted problem with the Nf cell values restricted to ``u = S v`` (.finite_hold)."""
+    return replace(problem, B2=problem.B2 @ S, D12=problem.D12 @ S,
+                   D22=np.zeros((problem.nmeas, S.shape[1])))
+
+
+def on_cells(K: LiftedController, S: NDArray[np.float64]) -> LiftedController:
+    """The controller of ``v`` as the cell values ``u = S v`` (the GHF form of every design)."""
+    return LiftedController(K.Ak, K.Bk, S @ K.Ck, S @ K.Dk)
 
 
 def _observable_coordinates(model: Plant, period: float) -> tuple[NDArray[np.float64], ...]:
@@ -198,9 +210,22 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
             problem = with_accumulator(problem, cfg.qe * Ts, cfg.integrator_noise)
         return problem
 
-    ghf_problem = problem_at(fine)
-    ghf = synthesise(ghf_problem, cfg.gamma_factor, cfg.gamma_rtol)
-    K = minimal_controller(ghf.controller, cfg.minreal_tol)
+    basis: FiniteHold | None = None
+    if cfg.hold_basis is None:
+        ghf_problem = problem_at(fine)
+        ghf = synthesise(ghf_problem, cfg.gamma_factor, cfg.gamma_rtol)
+        K = minimal_controller(ghf.controller, cfg.minreal_tol)
+    else:  # the synthesis over the finite-dimensional hold: u = S v on the cells
+        hb = cfg.hold_basis
+        basis = finite_hold(hb.kind, hb.order, gp, Ts, hb.dc, hb.cc)
+        S = basis.cell_averages(uniform_boundaries(Nf))
+        fine_problem = lifted_problem(gp, Ts, Nf, fine)
+        v_problem = with_hold_basis(fine_problem, S)
+        if accumulator:
+            v_problem = with_accumulator(v_problem, cfg.qe * Ts, cfg.integrator_noise)
+        ghf = synthesise(v_problem, cfg.gamma_factor, cfg.gamma_rtol)
+        K = on_cells(minimal_controller(ghf.controller, cfg.minreal_tol), S)
+        ghf_problem = problem_at(fine)
     H = hold_function(K)
     nk = K.order
     cells = uniform_boundaries(Nf)
@@ -260,6 +285,10 @@ def _design(cfg: SdhinfConfig, plants: PlantSet) -> Controller:
             for n, im in impls.items()
         },
     }
+    if basis is not None:  # H(t) = Cc e^{Dc t} Bc [Ck Dk], time normalised to Ts
+        info["hold_basis"] = {"kind": basis.kind, "order": basis.order,
+                              "outputs": basis.outputs, "Dc": basis.Dc.tolist(),
+                              "Cc": basis.Cc.tolist(), "Bc": basis.Bc.tolist()}
     if cfg.direct:
         if chosen.direct is None:
             raise DesignError(f"direct design at the '{chosen.name}' hold failed")
