@@ -9,8 +9,9 @@ the paper's runs.  This study changes ONE setting at a time and reports the nomi
 both gains; the last rows fit, per random source, the one intensity that would reproduce the
 paper's NRPE 3sigma for each gain, and check the best fit by simulation.
 
-Every row is the analytic predictor (:mod:`hddbench.predict`: the exact expectation of the
-simulated figures, milliseconds per case) on the ordinary designer's loops, except the rows
+Every row is the analytic predictor (:mod:`hddbench.problems.nss_tf.predict`: the exact
+expectation of the simulated figures, milliseconds per case) on the ordinary designer's loops,
+except the rows
 marked ``sim`` (``hddbench.api.run``, 1000 revolutions, seeds as stated).  Columns: NRPE 3sigma,
 RPEpp, PES 3sigma [%TP] for k = 1 and k = 1.25, and the NRPE ratio paper / row.
 
@@ -30,9 +31,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hddbench.api import _experiment_config, run
-from hddbench.loop import close_loop
-from hddbench.predict import Window, evaluation_window, noise_model, predict_loops, rro_model
-from hddbench.run import design_controller
+from hddbench.core.loop import close_loop
+from hddbench.problems.nss_tf.predict import (
+    Window,
+    evaluation_window,
+    noise_model,
+    predict_loops,
+    rro_model,
+)
+from hddbench.problems.nss_tf.run import design_controller
 
 #: The paper's Table (nominal case): NRPE 3sigma, RPEpp, PES 3sigma [%TP].
 PAPER = {1.0: (9.95, 16.33, 12.92), 1.25: (8.94, 11.94, 11.02)}

@@ -22,9 +22,9 @@ from hddbench.controllers.sdhinf.finite_hold import (
     hamiltonian_hold,
     polynomial_hold,
 )
+from hddbench.core.lifting import uniform_boundaries
 from hddbench.errors import DesignError
-from hddbench.lifting import uniform_boundaries
-from hddbench.plants import load_plant_set
+from hddbench.problems.nss_common.plants import load_plant_set
 
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(12)
 

@@ -40,8 +40,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm, schur, solve_sylvester
 
+from ...core.lifting import SampledDataPlant, cell_exponential
 from ...errors import DesignError
-from ...lifting import SampledDataPlant, cell_exponential
 
 __all__ = ["FiniteHold", "polynomial_hold", "adjoint_hold", "hamiltonian_hold", "finite_hold"]
 
