@@ -377,12 +377,22 @@ def test_cli_seek_run_writes_folder_and_report(tmp_path):
     assert res.exit_code == 0, res.output
     for f in ("metrics.json", "metrics.csv", "config.yaml", "design.json", "run.json",
               "seek.npz", "feedforward.csv", "report.md", "seek_control.png",
-              "seek_response.png", "seek_residual.png"):
+              "seek_response.png", "seek_residual.png", "seek_residual_own_start.png"):
         assert (out / f).exists(), f
     m = json.loads((out / "metrics.json").read_text())
     assert m["task"] == "seek" and len(m["cases"]) == 54
     md = (out / "report.md").read_text()
     assert "Seek table" in md and "config hash" in md
+    assert "common start" in md and "residual peak, own start" in md
+    with np.load(out / "seek.npz") as z:  # both spectra and the common start are stored
+        assert z["spectrum_own_start"].shape == z["spectrum"].shape
+        start, se, settled = z["residual_start"], z["seek_index"], z["settled"]
+    gains = np.array([r["loop_gain"] for r in m["cases"][::3]])
+    for g in np.unique(gains):
+        sel = gains == g
+        for i in range(3):
+            ok = sel & settled[:, i]
+            assert np.all(start[ok, i] == se[ok, i].max())
     res = runner.invoke(app, ["report", str(out)])
     assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["compare", str(out), str(out), "--out", str(tmp_path / "cmp")])
