@@ -395,6 +395,21 @@ def test_cli_seek_run_writes_folder_and_report(tmp_path):
             assert np.all(start[ok, i] == se[ok, i].max())
     res = runner.invoke(app, ["report", str(out)])
     assert res.exit_code == 0, res.output
+    # a folder of a run made before the common start still reports and compares
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    with np.load(old / "seek.npz") as z:
+        kept = {k: z[k] for k in z.files if k not in ("spectrum_own_start", "residual_start")}
+    np.savez(old / "seek.npz", **kept)
+    mo = json.loads((old / "metrics.json").read_text())
+    for row in [*mo["cases"], *(s["worst"] for s in mo["by_input"].values())]:
+        row.pop("residual_peak_own_start", None)
+    (old / "metrics.json").write_text(json.dumps(mo))
+    res = runner.invoke(app, ["report", str(old)])
+    assert res.exit_code == 0, res.output
+    assert "made before the common start" in (old / "report.md").read_text()
+    res = runner.invoke(app, ["compare", str(old), str(out), "--out", str(tmp_path / "cmp0")])
+    assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["compare", str(out), str(out), "--out", str(tmp_path / "cmp")])
     assert res.exit_code == 0, res.output
     assert "fsfsc2 10 track" in (tmp_path / "cmp" / "compare.md").read_text()

@@ -92,7 +92,7 @@ def _by_input(metrics: dict[str, Any]) -> str:
     rows = []
     for lab, s in metrics["by_input"].items():
         n = sum(1 for r in metrics["cases"] if r["input"] == lab)
-        rows.append([lab, f"{s['settled_rows']}/{n}", *(_fmt(s["worst"][m]) for m in
+        rows.append([lab, f"{s['settled_rows']}/{n}", *(_fmt(s["worst"].get(m)) for m in
                                                         SEEK_METRICS),
                      str(s["worst_case"].get("seek_time_ms") or "–").split(" | ")[0]])
     text = _table(head, rows)
@@ -131,7 +131,7 @@ def _per_case(metrics: dict[str, Any]) -> str:
     head = ["case", "seek input", "settled", *(_TITLES[m] for m in SEEK_METRICS),
             "residual peak at [Hz]"]
     rows = [[r["case"], r["input"], _fmt(r["settled"]) if r["stable"] else "unstable",
-             *(_fmt(r[m]) for m in SEEK_METRICS), _fmt(r.get("residual_peak_hz"), 5)]
+             *(_fmt(r.get(m)) for m in SEEK_METRICS), _fmt(r.get("residual_peak_hz"), 5)]
             for r in metrics["cases"]]
     return _table(head, rows)
 
@@ -218,6 +218,10 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
         "## Seek table (per case)\n\n" + _per_case(metrics),
         "## Definitions\n\n" + _DEFINITIONS,
     ]
+    if "spectrum_own_start" not in data:
+        parts.insert(1, "**A run made before the common start** (hddbench before issue 26): its "
+                     "residual peak starts at each case's own seek time, and it has no "
+                     "own-start column.")
     (folder / "report.md").write_text("\n\n".join(parts) + "\n")
     return folder / "report.md"
 
@@ -260,7 +264,7 @@ def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
         for lab, s in metrics["by_input"].items():
             n = sum(1 for r in metrics["cases"] if r["input"] == lab)
             rows.append([name, design.get("name", "?"), run.get("config_hash", "?"), lab,
-                         f"{s['settled_rows']}/{n}", *(s["worst"][m] for m in SEEK_METRICS)])
+                         f"{s['settled_rows']}/{n}", *(s["worst"].get(m) for m in SEEK_METRICS)])
             v = s["worst"]["seek_time_ms"]
             worst_st.append(np.nan if v is None else v)
         bars.append((name, list(metrics["by_input"]), np.array(worst_st)))
