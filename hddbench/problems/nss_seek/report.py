@@ -187,29 +187,43 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
         if r["seek_time_ms"] is not None:
             st[k // n_in, k % n_in] = r["seek_time_ms"]
     band = float(cfg.get("seek", {}).get("settle_band_track", 0.1))
+    ff_grid, reference = None, None
+    if "feedforward" in data and "reference" in data:  # at Ts: the feedforward held, on the grid
+        ratio = max(int(round(Ts / dt)), 1)
+        ff = np.asarray(data["feedforward"], float)
+        held = np.minimum(np.arange(t.size) // ratio, ff.shape[1] - 1)
+        ff_grid = ff[:, held]
+        r = np.asarray(data["reference"], float)
+        reference = (np.arange(r.shape[1]) * Ts, r)
+    distances = np.asarray(data["distances"], float)
     plot_seek_control(folder / "seek_control.png", t, np.asarray(data["control"], float), gains,
-                      inputs)
-    plot_seek_response(folder / "seek_response.png", t, pos, gains, inputs,
-                       np.asarray(data["distances"], float), st, band)
+                      inputs, feedforward=ff_grid)
+    plot_seek_response(folder / "seek_response.png", t, pos, gains, inputs, distances, st, band,
+                       reference=reference, labels=[str(x) for x in data["labels"]])
     f_hz = np.asarray(data["frequency_hz"], float)
-    figs = [("seek_control.png", "control input of all cases (0-2 ms)"),
-            ("seek_response.png", "head response near the target, ±0.1 track band and the "
-             "worst seek time of each panel")]
+    figs = [("seek_control.png", "control input of all cases (0-2 ms)" + (
+                ": the feedforward (black) and each case's feedback (input minus feedforward)"
+                if ff_grid is not None else "")),
+            ("seek_response.png", "head response near the target, ±0.1 track band, the "
+             "reference trajectory (dashed) and the worst seek time of each panel, its case "
+             "named")]
     if "spectrum_own_start" in data:  # a run made since the common start (issue 26)
         start = np.asarray(data["residual_start"], float)
         start_ms = np.where(start > 0, start * dt * 1e3, np.nan)
         plot_seek_residual(folder / "seek_residual.png", f_hz, np.asarray(data["spectrum"],
-                           float), gains, inputs, start_ms=start_ms)
+                           float), gains, inputs, start_ms=start_ms, distances=distances)
         plot_seek_residual(folder / "seek_residual_own_start.png", f_hz,
-                           np.asarray(data["spectrum_own_start"], float), gains, inputs)
+                           np.asarray(data["spectrum_own_start"], float), gains, inputs,
+                           distances=distances)
         figs += [("seek_residual.png", "residual vibration (evseek): |FFT| of y − target from "
                   "the time all cases of the panel settled (common start, in the title) to "
-                  "10 ms later, zero-padded to 2^14 points"),
+                  "10 ms later, zero-padded to 2^14 points, in dB per track of seek distance "
+                  "(20 log10(|FFT| / distance)), without the DC bin"),
                  ("seek_residual_own_start.png", "residual vibration from each case's own "
                   "seek time (second figure, not the toolbox's)")]
     else:  # an older run: its one spectrum started at each case's own seek time
         plot_seek_residual(folder / "seek_residual.png", f_hz, np.asarray(data["spectrum"],
-                           float), gains, inputs)
+                           float), gains, inputs, distances=distances)
         figs.append(("seek_residual.png", "residual vibration from each case's own seek time "
                      "(a run made before the common start)"))
     parts = [
