@@ -305,3 +305,17 @@ def test_run_figures_worst_margin_unwrapped_phase_cumulative_3sigma():
     np.testing.assert_allclose(resp, np.polyval(num, z) / np.polyval(den, z), rtol=1e-9)
     assert note.startswith("single-rate")
     assert "controller p" in figures.all_figures(pid)["controller_bode"].axes[0].get_title()
+
+
+def test_sweep_models_are_named_by_their_perturbed_values():
+    """models.png's x axis: a model per fn factor reads 'fn 0.9', not 'model 1'."""
+    from types import SimpleNamespace
+
+    from hddbench.tasks.sweep.plots import model_ticks
+
+    cases = [SimpleNamespace(model=m, loop_gain=g, parameters={"fn": fn})
+             for m, fn in ((1, 0.9), (2, 1.0), (3, 1.1)) for g in (0.9, 1.0, 1.1)]
+    table = SimpleNamespace(cases=cases)
+    assert model_ticks(table) == ([1, 2, 3], ["fn 0.9", "fn 1", "fn 1.1"])
+    cases[0].parameters = {"fn": 0.95}  # model 1 is no longer one value: no names
+    assert model_ticks(table) == (None, [])

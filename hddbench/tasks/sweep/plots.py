@@ -95,13 +95,44 @@ def plot_models(table: SweepTable, path: Path) -> None:
         _limits(ax, y, paper)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-    if np.unique(model).size <= 20:
+    ticks, names = model_ticks(table)
+    if ticks is not None:
+        axes[-1].set_xticks(ticks, names, fontsize=8)
+        axes[-1].set_xlabel("perturbed model: " + ", ".join(_perturbed(table)) + " (factor of "
+                            "the base value)")
+    elif np.unique(model).size <= 20:
         axes[-1].set_xticks(np.unique(model))
-    axes[-1].set_xlabel("model")
+        axes[-1].set_xlabel("model")
+    else:
+        axes[-1].set_xlabel("model")
     axes[0].set_title("figures per perturbed model (cf. CRA-PID paper Figs. 16-17)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _perturbed(table: SweepTable) -> list[str]:
+    """The swept parameters other than the loop gain (what makes the models differ)."""
+    return [n for n in swept_parameters(table) if n != "loop_gain"]
+
+
+def model_ticks(table: SweepTable) -> tuple[list[int] | None, list[str]]:
+    """Tick positions and labels naming each model by its perturbed parameters' values
+    (``fn 0.9``), when every model has one set of them and there are at most 20; else
+    ``(None, [])``."""
+    names = _perturbed(table)
+    models = sorted({c.model for c in table.cases})
+    if not names or len(models) > 20:
+        return None, []
+    labels = []
+    for m in models:
+        sets = {tuple(c.parameters.get(n) for n in names) for c in table.cases if c.model == m}
+        if len(sets) != 1:
+            return None, []
+        values = next(iter(sets))
+        labels.append("\n".join(f"{n} {v:.4g}" if isinstance(v, int | float) else f"{n} {v}"
+                                 for n, v in zip(names, values, strict=True)))
+    return models, labels
 
 
 def _axis_label(name: str) -> str:
@@ -169,7 +200,11 @@ def plot_heatmap(table: SweepTable, p1: str, p2: str, path: Path,
         ax.clabel(cs, fmt={0.5: "stability boundary"}, fontsize=8)
     ax.set_xlabel(_axis_label(p1))
     ax.set_ylabel(_axis_label(p2))
-    ax.set_title("hatched: unstable (or failed) in some case of the cell")
+    ax.set_title(f"worst {metric} [{METRICS[metric].unit}] over the other parameters",
+                 fontsize=10)
+    if miss.any():
+        ax.text(0.5, -0.16, "hatched: unstable (or failed) in some case of the cell",
+                transform=ax.transAxes, ha="center", va="top", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

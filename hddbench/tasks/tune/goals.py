@@ -82,6 +82,11 @@ class Objective:
     def label(self) -> str:
         return f"{self.metric}:{self.how}"
 
+    @property
+    def axis_label(self) -> str:
+        """``nrpe_3sigma, mean over cases [%TP]``: the objective named on a plot axis."""
+        return axis_label(self.metric, self.how)
+
 
 @dataclass(frozen=True)
 class Constraint:
@@ -101,6 +106,17 @@ class Constraint:
     @property
     def label(self) -> str:
         return f"{self.metric}:{self.how}{self.op}{self.bound:g}"
+
+    @property
+    def axis_label(self) -> str:
+        """``gain_margin_db, worst over cases >= 3 [dB]``: the constraint on a plot."""
+        return (f"{self.metric}, {self.how} over cases {self.op} {self.bound:g} "
+                f"[{METRICS[self.metric].unit}]")
+
+
+def axis_label(metric: str, how: str) -> str:
+    """``nrpe_3sigma, mean over cases [%TP]``: an aggregate with its unit, for plot axes."""
+    return f"{metric}, {how} over cases [{METRICS[metric].unit}]"
 
 
 def parse_objective(text: str) -> Objective:

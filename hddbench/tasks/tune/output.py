@@ -75,18 +75,19 @@ def plot_trace(
             cur = v
         best[i] = cur
     ax.plot(idx, best, "-", color="C3", label="incumbent (feasible)")
-    ax.set_ylabel(objective.label)
+    ax.set_ylabel(objective.axis_label)
+    ax.set_title(f"objective: {objective.axis_label}", fontsize=10)
     ax.legend(loc="best", fontsize=8)
     ax.grid(True, alpha=0.3)
     ax = axes[1]
-    labels = [f"{STABILITY}: 100 (1 - rho) [%]"] + [c.label for c in constraints]
+    labels = [f"{STABILITY}: 100 (1 - rho) [%]"] + [c.axis_label for c in constraints]
     for j, lab in enumerate(labels):
         m = np.array([e.margins[j] if len(e.margins) > j else np.nan for e in trace], float)
         m = np.where(m <= -1e5, np.nan, m)  # failed designs
         ax.plot(idx, m, ".", ms=3, label=lab)
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xlabel("evaluation")
-    ax.set_ylabel("constraint margin (>= 0 met)")
+    ax.set_ylabel("constraint margin, in each one's unit (>= 0 met)")
     ax.legend(loc="best", fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
