@@ -270,9 +270,15 @@ def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
         _spectrum(folder / "yc_spectrum.png", an.spectrum_hz, an.spectrum_yc, labels, nom,
                   "head position yc over the window (max over log bands)", "m")
         figs.append(("yc_spectrum.png", "spectrum of yc, every case (plain FFT, section 8)"))
-    _spectrum(folder / "ycp_spectrum.png", an.spectrum_hz, an.spectrum_ycp, labels, nom,
-              "PZT stroke ycp over the window (max over log bands)", "m")
-    figs.append(("ycp_spectrum.png", "spectrum of the PZT stroke ycp, every case"))
+    if samples > 0:
+        _psd_plot(folder / "ycp_spectrum.png", an.spectrum_hz,
+                  fft_db_to_psd_nm2(an.spectrum_ycp, an.fast_step, samples), labels,
+                  "PZT stroke ycp over the window: periodogram, max over log bands")
+        figs.append(("ycp_spectrum.png", "PSD of the PZT stroke ycp [nm²/Hz], every case"))
+    else:
+        _spectrum(folder / "ycp_spectrum.png", an.spectrum_hz, an.spectrum_ycp, labels, nom,
+                  "PZT stroke ycp over the window (max over log bands)", "m")
+        figs.append(("ycp_spectrum.png", "spectrum of the PZT stroke ycp, every case"))
     _spectrum(folder / "disturbance_spectrum.png", an.spectrum_dist_hz,
               np.vstack([an.spectrum_df, an.spectrum_dp]), ["df (RV, VCM input)", "dp (fan, m)"],
               -1, "open-loop disturbances over the window", "input unit / m")
@@ -288,10 +294,11 @@ def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
     nyq = 0.5 / an.sample_time
     case_json = {"gain_crossovers_hz": list(an.cases[nom].margins.gain_crossovers_hz),
                  **an.cases[nom].margins.as_dict()}
-    plots.plot_bode(folder / "bode_open_loop.png", f, L, labels, nom, case_json, nyq)
+    stable = [c.stable for c in an.cases]
+    plots.plot_bode(folder / "bode_open_loop.png", f, L, labels, nom, case_json, nyq, stable)
     figs.append(("bode_open_loop.png", "open loop (sum of paths), every case"))
     plots.plot_sensitivity(folder / "sensitivity.png", f, L, labels, nom,
-                           an.cases[nom].position, nyq)
+                           an.cases[nom].position, nyq, stable)
     figs.append(("sensitivity.png", "S and T at the samples; intersample gain on the fast grid"))
     (folder / "report.md").write_text(_markdown(run, config, metrics, an, figs))
     return folder / "report.md"

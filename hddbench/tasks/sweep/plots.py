@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from ...cells import UNSTABLE
 from ...perturbation import PerturbationSpec
 from .tables import SweepTable, parameter_names
 
@@ -91,7 +92,7 @@ def plot_models(table: SweepTable, path: Path) -> None:
         bad = ~table.ok
         if bad.any():
             top = np.nanmax(y) if np.isfinite(y).any() else 1.0
-            ax.plot(model[bad], np.full(bad.sum(), top), "rx", label="unstable / failed")
+            ax.plot(model[bad], np.full(bad.sum(), top), "rx", label=f"{UNSTABLE} / failed")
         _limits(ax, y, paper)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
@@ -155,7 +156,7 @@ def plot_vs_parameter(table: SweepTable, name: str, path: Path) -> None:
             ax.plot(ux, worst, "--", color="C3", label="worst")
         bad = ~table.ok
         if bad.any() and np.isfinite(y).any():
-            ax.plot(x[bad], np.full(bad.sum(), np.nanmax(y)), "rx", label="unstable / failed")
+            ax.plot(x[bad], np.full(bad.sum(), np.nanmax(y)), "rx", label=f"{UNSTABLE} / failed")
         ax.set_xlabel(_axis_label(name))
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
