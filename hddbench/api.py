@@ -366,9 +366,22 @@ def metrics_data(
 ) -> DataTable:
     """The table of :func:`metrics_table` as data (for ``--format csv|json|md``).
 
-    Rows: every case (``case``, ``stable``, the figures), then ``mean`` and ``worst`` over the
-    stable cases (their ``stable`` cell counts them, e.g. ``15/30``).  ``lead`` is
-    :func:`hddbench.cells.unstable_headline` when a case is unstable, a note lists those cases.
+    Parameters
+    ----------
+    metrics : dict
+        What ``metrics.json`` holds.
+    title : str
+        Table title.
+    columns : sequence of str, optional
+        Which of the figures to show (default all).
+
+    Returns
+    -------
+    hddbench.tables.DataTable
+        Rows: every case (``case``, ``stable``, the figures), then ``mean`` and ``worst`` over
+        the stable cases (their ``stable`` cell counts them, e.g. ``15/30``).  ``lead`` is
+        :func:`hddbench.cells.unstable_headline` when a case is unstable, a note lists those
+        cases.
     """
     figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
     shown = (TABLE_COLUMNS if figures is None
