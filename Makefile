@@ -4,7 +4,7 @@ PYTHON ?= python
 HDDBENCH ?= hddbench
 PYTEST = $(PYTHON) -m pytest
 
-.PHONY: install run test test-fast check bench
+.PHONY: install run test test-fast check bench docs
 
 # An editable install compiles no bytecode; with PYTHONDONTWRITEBYTECODE=1 nothing ever would,
 # and every start would compile hddbench from source (about 0.25 s): compile it once here.
@@ -39,3 +39,12 @@ bench:
 		[ -e "$$f" ] || { echo "make bench: no benchmarks/*.py"; exit 0; }; \
 		echo "== $$f"; $(PYTHON) "$$f" || exit $$?; \
 	done
+
+# The docs site (docs/, Sphinx + myst-parser + numpydoc): warnings are errors and every internal
+# link, page reference and Python cross-reference must resolve (-n); -E rebuilds from scratch so
+# a stale environment cannot hide a broken link, and the API pages are regenerated (a module that
+# moved leaves no stale page).  CI has no network: no external link is checked.
+# Output: docs/_build/html/index.html.
+docs:
+	rm -rf docs/reference/generated
+	$(PYTHON) -m sphinx.cmd.build -E -W --keep-going -n -q -b html docs docs/_build/html

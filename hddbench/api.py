@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from .cells import cell
 from .errors import ConfigError
+from .run_html import run_html
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import ControllerSpec, RunConfig
@@ -163,6 +164,7 @@ class Run:
 
     def __init__(self, output: RunOutput):
         self._output = output
+        self._folder: Path | None = None  # where save() last wrote the run folder
 
     # ----------------------------------------------------------------------------- data
     @property
@@ -232,7 +234,17 @@ class Run:
             f"{name} mean / worst {fig} {unit}>"
         )
 
+    @property
+    def folder(self) -> Path | None:
+        """The run folder :meth:`save` wrote (``None`` until then)."""
+        return self._folder
+
     # ----------------------------------------------------------------------------- views
+    def _repr_html_(self) -> str:
+        """The notebook view: stability first, the mean / worst / worst-case table, the folder."""
+        m = self._output.metrics
+        return run_html(m, self._title(), table_columns(m), _fmt, self._folder)
+
     def table(self, title: str | None = None, width: int = 100) -> str:
         """The CLI's table (cases, mean, worst; every figure in %TP) as plain text.
 
@@ -332,7 +344,8 @@ class Run:
             write_report(tmp, out)
 
         want = have if report is None else report
-        return write_run(out, Path(folder), force=force, report=writer if want else None)
+        self._folder = write_run(out, Path(folder), force=force, report=writer if want else None)
+        return self._folder
 
 
 def metrics_table(
@@ -356,9 +369,8 @@ def metrics_table(
     """
     from rich.table import Table
 
-    figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
-    shown = (TABLE_COLUMNS if figures is None
-             else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures])
+    figures = metrics.get("figures")
+    shown = table_columns(metrics)
     if columns is not None:
         shown = [(k, h) for k, h in shown if k in columns]
     caption = "all figures in %TP" if figures is None else None
@@ -375,6 +387,14 @@ def metrics_table(
     t.add_row("mean", "", *(_fmt(s["mean"].get(k)) for k in cols))
     t.add_row("worst", "", *(_fmt(s["worst"].get(k)) for k in cols))
     return t
+
+
+def table_columns(metrics: dict[str, Any]) -> list[tuple[str, str]]:
+    """(key, header) of the figures a run's table shows: the NSS figures, or a problem's own."""
+    figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
+    if figures is None:
+        return list(TABLE_COLUMNS)
+    return [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures]
 
 
 def _fmt(v: Any, digits: int = 3) -> str:

@@ -30,8 +30,22 @@ F = TypeVar("F", bound=Callable[..., Any])
 _BLAS_LIMIT: list[Any] = []
 
 
+def _print_version(value: bool) -> None:
+    """``--version``: print ``hddbench X.Y.Z`` and exit, before any other work."""
+    if value:
+        from . import __version__
+
+        console.print(f"hddbench {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _setup() -> None:
+def _setup(
+    version: bool = typer.Option(
+        False, "--version", is_eager=True, callback=_print_version,
+        help="Print the installed version and exit.",
+    ),
+) -> None:
     """Benchmark runner for HDD track-following servo control."""
     # Every matrix of the loop is small (tens of states): one BLAS thread per worker is far
     # faster than BLAS threads competing for the cores (simulate.py runs its own workers).

@@ -264,3 +264,18 @@ def test_experiment_with_a_plant_file(tmp_path):
     exp2 = _experiment(tmp_path, "name: pf\nplant: bad.yaml\ncontroller: ctrl.yaml\n", "e2.yaml")
     res = runner.invoke(app, ["simulate", str(exp2), "--out", str(tmp_path / "o2")])
     assert res.exit_code == 2 and "bad.yaml: loop_gain: unknown key" in res.output
+
+
+def test_version_prints_the_installed_version():
+    """``hddbench --version``: the installed distribution's version, which is pyproject's."""
+    import re
+    import subprocess
+    import sys
+    from importlib.metadata import version
+
+    repo = Path(__file__).resolve().parents[1]
+    res = subprocess.run([sys.executable, "-m", "hddbench", "--version"], capture_output=True,
+                         text=True, cwd=repo, timeout=120)
+    assert res.returncode == 0, res.stderr
+    declared = re.search(r'^version = "([^"]+)"', (repo / "pyproject.toml").read_text(), re.M)[1]
+    assert res.stdout.strip() == f"hddbench {version('hddbench')}" == f"hddbench {declared}"

@@ -206,8 +206,10 @@ def design_model(plant: Plant, omega_c: float) -> DesignModel:
 class PidGains:
     """Gains of the PID with filter of eq. (30).
 
-    ``Gc(s) = Kp + Ki/s + Kd A s/(s + A)
-           = ((Kp + Kd A) s^2 + (Ki + Kp A) s + Ki A) / (s (s + A))``.
+    In the Laplace variable::
+
+        Gc(s) = Kp + Ki/s + Kd A s/(s + A)
+              = ((Kp + Kd A) s^2 + (Ki + Kp A) s + Ki A) / (s (s + A))
 
     Attributes
     ----------

@@ -3,7 +3,7 @@
 The benchmark loop already has every input a seek needs (loop.py docstring): with the loop
 inputs ``w = [sensor, r, torque_1..torque_T]``, ``PES = y + sensor + r``, ``e = -PES`` and the
 plant input ``v = loop_gain (u + torque)`` delayed by Td, a seek of the reference trajectory
-``ref`` with the feedforward table ``uff`` (both at Ts) is
+``ref`` with the feedforward table ``uff`` (both at Ts) is::
 
     r[k]        = flutter[k] + rro[k] - ref[k]      so that  e = ref - y - (sensor + flutter + rro)
     torque_j[k] = torque noise_j[k] + uff[k]        every Tu half of the period: uff held at Ts,
