@@ -15,9 +15,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 def _readme_python_api_example() -> str:
     text = (REPO / "README.md").read_text()
-    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
+    section = text.split("## Quickstart", 1)[1].split("\n## ", 1)[0]
     blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
-    assert blocks, "README section 'Python API' has no python example"
+    assert blocks, "README section 'Quickstart' has no python example"
     return blocks[0]
 
 
@@ -27,7 +27,7 @@ def test_readme_python_api_example_runs(tmp_path, monkeypatch, capsys):
 
     code = _readme_python_api_example()
     monkeypatch.chdir(tmp_path)
-    exec(compile(code, "README.md (Python API)", "exec"), {"__name__": "__readme__"})
+    exec(compile(code, "README.md (Quickstart)", "exec"), {"__name__": "__readme__"})
     out = capsys.readouterr().out
     assert "NRPE 3σ" in out and "m10 k-10%" in out and "worst" in out
     worst_nrpe, worst_gm_case = out.strip().split("\n")[-1].split(" ", 1)
