@@ -11,11 +11,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from .cells import UNSTABLE, unstable_headline
+
 __all__ = ["run_html"]
 
 _CELL = "padding:2px 8px;text-align:right;border-bottom:1px solid #ddd"
 _HEAD = "padding:2px 8px;text-align:right;border-bottom:2px solid #888"
-_UNSTABLE = "color:#b00020;font-weight:bold"
+_RED = "color:#b00020;font-weight:bold"
 
 
 def _row(cells: Sequence[str], style: str, first_left: bool = True) -> str:
@@ -53,9 +55,10 @@ def run_html(metrics: dict[str, Any], title: str, columns: Sequence[tuple[str, s
     summary = metrics["summary"]
     unstable = [c["label"] for c in cases if not c["stable"]]
     n = len(cases)
-    if unstable:
-        stability = (f'<span style="{_UNSTABLE}">UNSTABLE on {len(unstable)}/{n} cases:</span> '
-                     + esc(", ".join(unstable)) + " (mean and worst are over the stable cases)")
+    headline = unstable_headline(len(unstable), n)  # the CLI's summary line
+    if headline:
+        stability = (f'<span style="{_RED}">{esc(headline)}</span>: '
+                     + esc(", ".join(unstable)))
     else:
         stability = f"stable on all {n} cases"
     if folder is None:
@@ -74,7 +77,7 @@ def run_html(metrics: dict[str, Any], title: str, columns: Sequence[tuple[str, s
     case_head = "".join(f'<th style="{_HEAD}">{h}</th>' for h in ["case", "stable", *heads])
     case_rows = []
     for c in cases:
-        mark = "yes" if c["stable"] else f'<span style="{_UNSTABLE}">UNSTABLE</span>'
+        mark = "yes" if c["stable"] else f'<span style="{_RED}">{UNSTABLE}</span>'
         case_rows.append(_row([esc(c["label"]), mark, *(esc(fmt(c.get(k))) for k in keys)],
                               _CELL))
     units = metrics.get("units", {})

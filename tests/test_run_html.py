@@ -59,8 +59,8 @@ def test_unstable_case_leads_and_is_labelled(cra_run):
     text = "".join(page.text)
     unstable = cra_run.summary["unstable_cases"]
     assert unstable == ["m05 k+10%"]
-    assert text.index("UNSTABLE on 1/3 cases") < text.index("mean")  # stability comes first
-    assert "m05 k+10%" in text.split("UNSTABLE on 1/3 cases", 1)[1].split("mean", 1)[0]
+    lead = "1/3 cases UNSTABLE (mean and worst are over the 2 stable cases): m05 k+10%"
+    assert text.index(lead) < text.index("worst case")  # stability comes before the table
     rows = page.cells[page.cells.index("case"):]  # the per-case table: label, stable, figures
     assert rows[rows.index("m05 k+10%") + 1] == "UNSTABLE"
     assert rows[rows.index("m05 k+0%") + 1] == "yes"
