@@ -1,5 +1,5 @@
 # hddbench developer targets.  `make test` is the README's test command; `.ci/run` runs
-# `make install test test-slow check` on a clean clone.
+# `make install test test-slow docs check` on a clean clone.
 PYTHON ?= python
 HDDBENCH ?= hddbench
 PYTEST = $(PYTHON) -m pytest
