@@ -10,10 +10,12 @@ import re
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "docs" / "_ext"))
+pytest.importorskip("sphinx")  # the docs extension needs the dev extra
 
 import hddbench_docs  # noqa: E402  (docs/_ext, not a package)
 
