@@ -101,6 +101,22 @@ def _evseek(y: np.ndarray, target: float, dt: float) -> tuple[float, float]:
 
 
 # ------------------------------------------------------------------------------- plants
+def test_seek_plant_set_at_the_toolbox_loop_gains():
+    """nss-v2-seek-10pct: the 18 seek models at hdd_plantparam_v2.m's DeltaKp = [0, 10, -10] %."""
+    ps, ref = load_plant_set("nss-v2-seek-10pct"), load_plant_set("nss-v2-seek")
+    assert len(ps) == 54 and ps.timing == ref.timing
+    assert [p.loop_gain for p in ps[:3]] == [1.0, 1.1, 0.9]
+    for a, b in zip(ps, ref, strict=True):  # same models, model-major order
+        assert a.model == b.model
+        for m in ("A", "B", "C"):
+            np.testing.assert_array_equal(getattr(a, m), getattr(b, m))
+        assert a.loop_gain - 1.0 == pytest.approx(2 * (b.loop_gain - 1.0), abs=1e-15)
+    res = runner.invoke(app, ["list"])
+    assert res.exit_code == 0 and "nss-v2-seek-10pct" in res.output
+    cfg = yaml.safe_load((CONFIGS / "plants" / "nss-v2-seek-10pct.yaml").read_text())
+    assert cfg["set"] == "nss-v2-seek-10pct"
+
+
 def test_seek_plant_set():
     ps = load_plant_set("nss-v2-seek")
     assert len(ps) == 54
@@ -217,6 +233,59 @@ def test_residual_spectrum_is_evseek_fftgain():
     assert abs(f[np.argmax(spec)] - 5000.0) < f[1]
 
 
+def test_residual_starts_at_the_groups_common_seek_index():
+    """evseek's seek_on = max(se) over the cases of one loop gain: a constructed known answer.
+
+    Loop gain 1.0: cases with own se = 101, 151, 201 (1-based) and one that never settles;
+    loop gain 1.05: one case with se = 121.  After its own se each case rings at a bin-centred
+    frequency f0, amplitude 0.09 until 0-based sample 200, then 0.02.  The common window of the
+    first group is samples 200 .. 200 + L - 1 (L = fix(W / dt) + 1 = 1025); the 0.02 cosine
+    cos(w (200 + j)) there has the closed-form DFT at f0:
+    0.01 |L + e^{-400 i w} (1 - e^{-2 i w L}) / (1 - e^{-2 i w})|.
+    """
+    from hddbench.problems.nss_seek.config import SeekSettings
+    from hddbench.problems.nss_seek.evaluate import evaluate_seek
+
+    dt, N, k0, L, n = 2.0**-20, 2**14, 1000, 1025, 6000
+    w = 2 * np.pi * k0 / N
+    m = np.arange(n)
+
+    def case(se: int, settles: bool = True) -> np.ndarray:
+        err = np.where(m < 200, 0.09, 0.02) * np.cos(w * m)
+        err[:se] = 0.5  # outside the band up to 1-based index se
+        if not settles:
+            err[-1] = 0.5
+        return 10.0 + err
+
+    pos = np.stack([case(101), case(151), case(201), case(300, settles=False), case(121)])[:, None]
+    gains = np.array([1.0, 1.0, 1.0, 1.0, 1.05])
+    settings = SeekSettings(residual_time_s=1024 * dt, fft_points=N,
+                            residual_band_hz=(1e3, 2e5))
+    ctrl = np.zeros_like(pos)
+    fig = evaluate_seek(pos, ctrl, ctrl, np.array([10.0]), np.ones(5, bool), dt, settings,
+                        groups=gains)
+    assert fig.seek_index[:, 0].tolist() == [101, 151, 201, n, 121]
+    assert fig.residual_start[:, 0].tolist() == [201, 201, 201, -1, 121]
+    f0 = k0 / (N * dt)
+    closed = 0.01 * abs(L + np.exp(-400j * w) * (1 - np.exp(-2j * w * L)) / (1 - np.exp(-2j * w)))
+    for c in (0, 1):  # the common window holds the 0.02 cosine only
+        assert fig.residual_peak[c, 0] == pytest.approx(closed, rel=1e-9)
+        assert fig.residual_peak_hz[c, 0] == pytest.approx(f0)
+    for c, own_at, common_at in ((0, 100, 200), (1, 150, 200), (2, 200, 200), (4, 120, 120)):
+        own = np.abs(np.fft.fft(pos[c, 0, own_at : own_at + L] - 10.0, N))[: N // 2]
+        common = np.abs(np.fft.fft(pos[c, 0, common_at : common_at + L] - 10.0, N))[: N // 2]
+        np.testing.assert_allclose(fig.spectrum_own_start[c, 0], own, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(fig.spectrum[c, 0], common, rtol=1e-9, atol=1e-12)
+    # the own start of case 0 sees 99 samples of the 0.09 ringing: about 0.09 * 99 / 2 more
+    assert fig.residual_peak_own_start[0, 0] > fig.residual_peak[0, 0] + 3.5
+    # alone at its loop gain, case 4's common start is its own
+    assert fig.residual_peak[4, 0] == fig.residual_peak_own_start[4, 0]
+    assert np.isnan(fig.residual_peak[3, 0]) and np.isnan(fig.residual_peak_own_start[3, 0])
+    # without groups all cases are one group: case 4 then starts at 201 too
+    one = evaluate_seek(pos, ctrl, ctrl, np.array([10.0]), np.ones(5, bool), dt, settings)
+    assert one.residual_start[4, 0] == 201
+
+
 # ------------------------------------------------------------------------------- FSC
 def _fsc(**kw):
     from hddbench.problems.nss_seek.config import FeedforwardSpec, FscFeedforward
@@ -309,13 +378,38 @@ def test_cli_seek_run_writes_folder_and_report(tmp_path):
     assert res.exit_code == 0, res.output
     for f in ("metrics.json", "metrics.csv", "config.yaml", "design.json", "run.json",
               "seek.npz", "feedforward.csv", "report.md", "seek_control.png",
-              "seek_response.png", "seek_residual.png"):
+              "seek_response.png", "seek_residual.png", "seek_residual_own_start.png"):
         assert (out / f).exists(), f
     m = json.loads((out / "metrics.json").read_text())
     assert m["task"] == "seek" and len(m["cases"]) == 54
     md = (out / "report.md").read_text()
     assert "Seek table" in md and "config hash" in md
+    assert "common start" in md and "residual peak, own start" in md
+    with np.load(out / "seek.npz") as z:  # both spectra and the common start are stored
+        assert z["spectrum_own_start"].shape == z["spectrum"].shape
+        start, se, settled = z["residual_start"], z["seek_index"], z["settled"]
+    gains = np.array([r["loop_gain"] for r in m["cases"][::3]])
+    for g in np.unique(gains):
+        sel = gains == g
+        for i in range(3):
+            ok = sel & settled[:, i]
+            assert np.all(start[ok, i] == se[ok, i].max())
     res = runner.invoke(app, ["report", str(out)])
+    assert res.exit_code == 0, res.output
+    # a folder of a run made before the common start still reports and compares
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    with np.load(old / "seek.npz") as z:
+        kept = {k: z[k] for k in z.files if k not in ("spectrum_own_start", "residual_start")}
+    np.savez(old / "seek.npz", **kept)
+    mo = json.loads((old / "metrics.json").read_text())
+    for row in [*mo["cases"], *(s["worst"] for s in mo["by_input"].values())]:
+        row.pop("residual_peak_own_start", None)
+    (old / "metrics.json").write_text(json.dumps(mo))
+    res = runner.invoke(app, ["report", str(old)])
+    assert res.exit_code == 0, res.output
+    assert "made before the common start" in (old / "report.md").read_text()
+    res = runner.invoke(app, ["compare", str(old), str(out), "--out", str(tmp_path / "cmp0")])
     assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["compare", str(out), str(out), "--out", str(tmp_path / "cmp")])
     assert res.exit_code == 0, res.output
@@ -467,17 +561,22 @@ def test_fsc_reference_plant_is_the_full_models_response():
 
 
 def test_seek_sweep_reproduces_the_run(tmp_path, twodof_run):
-    """`sweep --perturb nss-v2-seek` rebuilds the 54 cases: the same figures as simulate."""
+    """`sweep --perturb nss-v2-seek` rebuilds the 54 cases: the same figures as simulate.
+
+    In chunks of 7 cases: the residual's common start is still over all cases of a loop gain.
+    """
     out = tmp_path / "sweep"
     res = runner.invoke(app, ["sweep", str(CONFIGS / "experiments" / "seek-fsc-2dof.yaml"),
-                              "--perturb", "nss-v2-seek", "--out", str(out)])
+                              "--perturb", "nss-v2-seek", "--chunk-size", "7",
+                              "--out", str(out)])
     assert res.exit_code == 0, res.output
     rows = json.loads((out / "sweep.json").read_text())["rows"]
     ref = twodof_run.metrics["cases"]
     assert len(rows) == len(ref) == 108
     for a, b in zip(rows, ref):
         assert a["case"] == b["case"] and a["input"] == b["input"]
-        for m in ("seek_time_ms", "overshoot_track", "residual_peak", "control_peak_a"):
+        for m in ("seek_time_ms", "overshoot_track", "residual_peak", "residual_peak_own_start",
+                  "residual_start_ms", "control_peak_a"):
             assert a[m] == b[m]
     summ = json.loads((out / "summary.json").read_text())
     assert summ["by_input"]["fs-fsc 10 track"]["settled"] == 54

@@ -3,7 +3,8 @@
 Files written into the run folder: ``report.md``, ``seek_control.png`` (control input of all
 cases), ``seek_response.png`` (head response near the target: 0-2 ms, target +- 0.5 track, the
 +-0.1 band and the seek time, one panel per loop gain), ``seek_residual.png`` (residual-
-vibration spectra, 0-20 kHz).
+vibration spectra, 0-20 kHz, from the common start of each seek input and loop gain: evseek's)
+and ``seek_residual_own_start.png`` (the same from each case's own seek time).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ...cells import cell
+from ...cells import UNSTABLE, cell, unstable_headline
 from ...errors import ResultsError
 from ...results import atomic_directory, read_json, read_run
 from .evaluate import SEEK_METRICS
@@ -21,11 +22,14 @@ from .evaluate import SEEK_METRICS
 __all__ = ["SEEK_REPORT_FILES", "SEEK_RUN_INPUTS", "is_seek_run", "write_seek_report",
            "rebuild_seek_report", "compare_seek_runs"]
 
-SEEK_REPORT_FILES = ("report.md", "seek_control.png", "seek_response.png", "seek_residual.png")
+SEEK_REPORT_FILES = ("report.md", "seek_control.png", "seek_response.png", "seek_residual.png",
+                     "seek_residual_own_start.png")
 SEEK_RUN_INPUTS = ("run.json", "config.yaml", "metrics.json", "design.json", "seek.npz")
 
 _TITLES = {"seek_time_ms": "seek time [ms]", "overshoot_track": "overshoot [track]",
-           "residual_peak": "residual peak [track]", "control_peak_a": "control peak [A]",
+           "residual_peak": "residual peak [track]",
+           "residual_peak_own_start": "residual peak, own start [track]",
+           "control_peak_a": "control peak [A]",
            "control_rate_peak_a": "max |Δu| [A]"}
 
 
@@ -88,7 +92,7 @@ def _by_input(metrics: dict[str, Any]) -> str:
     rows = []
     for lab, s in metrics["by_input"].items():
         n = sum(1 for r in metrics["cases"] if r["input"] == lab)
-        rows.append([lab, f"{s['settled_rows']}/{n}", *(_fmt(s["worst"][m]) for m in
+        rows.append([lab, f"{s['settled_rows']}/{n}", *(_fmt(s["worst"].get(m)) for m in
                                                         SEEK_METRICS),
                      str(s["worst_case"].get("seek_time_ms") or "–").split(" | ")[0]])
     text = _table(head, rows)
@@ -100,8 +104,10 @@ def _by_input(metrics: dict[str, Any]) -> str:
                          + ", ".join(x.split(" | ")[0] for x in s["not_settled"]))
     bad = metrics["summary"].get("unstable_cases") or []
     if bad:
-        notes.append(f"- **Unstable feedback loop** (not simulated): {', '.join(bad)}")
-    return text + ("\n\n" + "\n".join(notes) if notes else "")
+        notes.append(f"- **{UNSTABLE} feedback loop** (not simulated): {', '.join(bad)}")
+    headline = unstable_headline(len(bad), len({r["case"] for r in metrics["cases"]}))
+    lead = f"**{headline}.**\n\n" if headline else ""
+    return lead + text + ("\n\n" + "\n".join(notes) if notes else "")
 
 
 def _by_loop_gain(metrics: dict[str, Any]) -> str:
@@ -126,8 +132,8 @@ def _by_loop_gain(metrics: dict[str, Any]) -> str:
 def _per_case(metrics: dict[str, Any]) -> str:
     head = ["case", "seek input", "settled", *(_TITLES[m] for m in SEEK_METRICS),
             "residual peak at [Hz]"]
-    rows = [[r["case"], r["input"], _fmt(r["settled"]) if r["stable"] else "unstable",
-             *(_fmt(r[m]) for m in SEEK_METRICS), _fmt(r.get("residual_peak_hz"), 5)]
+    rows = [[r["case"], r["input"], _fmt(r["settled"]) if r["stable"] else f"**{UNSTABLE}**",
+             *(_fmt(r.get(m)) for m in SEEK_METRICS), _fmt(r.get("residual_peak_hz"), 5)]
             for r in metrics["cases"]]
     return _table(head, rows)
 
@@ -137,9 +143,12 @@ The toolbox's `evseek` (hddbench.problems.nss_seek.evaluate), on the output grid
 - **seek time** [ms]: se = the last 1-based index with |y − target| ≥ 0.1 track, seek time =
   se · dt; a case still outside the band at the end **never settles** (no seek time).
 - **overshoot** [track]: max y − target.
-- **residual vibration**: |FFT| of y − target over evseek's samples se .. se + fix(10 ms / dt),
-  zero-padded to 2^14 points; the **residual peak** is its maximum in the resonance band
-  (seek.residual_band_hz, default 1-20 kHz) and the frequency where it occurs.
+- **residual vibration**: |FFT| of y − target over evseek's samples s .. s + fix(10 ms / dt),
+  zero-padded to 2^14 points, from evseek's **common start** s = max(se) over the cases of one
+  seek input and loop gain (the time all models settled; a case that never settles is left
+  out); the **residual peak** is its maximum in the resonance band (seek.residual_band_hz,
+  default 1-20 kHz) and the frequency where it occurs. The **residual peak, own start** is the
+  same figure with each case's window from its own se (a second figure, not the toolbox's).
 - **control peak** [A]: max |u| of the commanded input (feedback + feedforward, before the loop
   gain and the delay); **max |Δu|** [A]: the largest change between consecutive held values (per
   Ts for a single-rate input, per Ts/2 behind the benchmark's notch stage).
@@ -178,17 +187,45 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
         if r["seek_time_ms"] is not None:
             st[k // n_in, k % n_in] = r["seek_time_ms"]
     band = float(cfg.get("seek", {}).get("settle_band_track", 0.1))
+    ff_grid, reference = None, None
+    if "feedforward" in data and "reference" in data:  # at Ts: the feedforward held, on the grid
+        ratio = max(int(round(Ts / dt)), 1)
+        ff = np.asarray(data["feedforward"], float)
+        held = np.minimum(np.arange(t.size) // ratio, ff.shape[1] - 1)
+        ff_grid = ff[:, held]
+        r = np.asarray(data["reference"], float)
+        reference = (np.arange(r.shape[1]) * Ts, r)
+    distances = np.asarray(data["distances"], float)
     plot_seek_control(folder / "seek_control.png", t, np.asarray(data["control"], float), gains,
-                      inputs)
-    plot_seek_response(folder / "seek_response.png", t, pos, gains, inputs,
-                       np.asarray(data["distances"], float), st, band)
-    plot_seek_residual(folder / "seek_residual.png", np.asarray(data["frequency_hz"], float),
-                       np.asarray(data["spectrum"], float), gains, inputs)
-    figs = [("seek_control.png", "control input of all cases (0-2 ms)"),
-            ("seek_response.png", "head response near the target, ±0.1 track band and the "
-             "worst seek time of each panel"),
-            ("seek_residual.png", "residual vibration: |FFT| of y − target from the seek time "
-             "to 10 ms later, zero-padded to 2^14 points")]
+                      inputs, feedforward=ff_grid)
+    plot_seek_response(folder / "seek_response.png", t, pos, gains, inputs, distances, st, band,
+                       reference=reference, labels=[str(x) for x in data["labels"]])
+    f_hz = np.asarray(data["frequency_hz"], float)
+    figs = [("seek_control.png", "control input of all cases (0-2 ms)" + (
+                ": the feedforward (black) and each case's feedback (input minus feedforward)"
+                if ff_grid is not None else "")),
+            ("seek_response.png", "head response near the target, ±0.1 track band, the "
+             "reference trajectory (dashed) and the worst seek time of each panel, its case "
+             "named")]
+    if "spectrum_own_start" in data:  # a run made since the common start (issue 26)
+        start = np.asarray(data["residual_start"], float)
+        start_ms = np.where(start > 0, start * dt * 1e3, np.nan)
+        plot_seek_residual(folder / "seek_residual.png", f_hz, np.asarray(data["spectrum"],
+                           float), gains, inputs, start_ms=start_ms, distances=distances)
+        plot_seek_residual(folder / "seek_residual_own_start.png", f_hz,
+                           np.asarray(data["spectrum_own_start"], float), gains, inputs,
+                           distances=distances)
+        figs += [("seek_residual.png", "residual vibration (evseek): |FFT| of y − target from "
+                  "the time all cases of the panel settled (common start, in the title) to "
+                  "10 ms later, zero-padded to 2^14 points, in dB per track of seek distance "
+                  "(20 log10(|FFT| / distance)), without the DC bin"),
+                 ("seek_residual_own_start.png", "residual vibration from each case's own "
+                  "seek time (second figure, not the toolbox's)")]
+    else:  # an older run: its one spectrum started at each case's own seek time
+        plot_seek_residual(folder / "seek_residual.png", f_hz, np.asarray(data["spectrum"],
+                           float), gains, inputs, distances=distances)
+        figs.append(("seek_residual.png", "residual vibration from each case's own seek time "
+                     "(a run made before the common start)"))
     parts = [
         _header(run, cfg, design, metrics, Ts, dt),
         "## Seek summary (worst over cases)\n\n" + _by_input(metrics),
@@ -197,6 +234,10 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
         "## Seek table (per case)\n\n" + _per_case(metrics),
         "## Definitions\n\n" + _DEFINITIONS,
     ]
+    if "spectrum_own_start" not in data:
+        parts.insert(1, "**A run made before the common start** (hddbench before issue 26): its "
+                     "residual peak starts at each case's own seek time, and it has no "
+                     "own-start column.")
     (folder / "report.md").write_text("\n\n".join(parts) + "\n")
     return folder / "report.md"
 
@@ -239,7 +280,7 @@ def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
         for lab, s in metrics["by_input"].items():
             n = sum(1 for r in metrics["cases"] if r["input"] == lab)
             rows.append([name, design.get("name", "?"), run.get("config_hash", "?"), lab,
-                         f"{s['settled_rows']}/{n}", *(s["worst"][m] for m in SEEK_METRICS)])
+                         f"{s['settled_rows']}/{n}", *(s["worst"].get(m) for m in SEEK_METRICS)])
             v = s["worst"]["seek_time_ms"]
             worst_st.append(np.nan if v is None else v)
         bars.append((name, list(metrics["by_input"]), np.array(worst_st)))

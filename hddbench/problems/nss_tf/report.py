@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ...cells import cell
+from ...cells import UNSTABLE, cell, stable_cell, unstable_headline
 from ...core.analysis import RunAnalysis
 from ...core.metrics import METRICS, PERCENT_PER_TRACK
 from ...errors import ResultsError
@@ -39,14 +39,16 @@ __all__ = [
     "write_report",
     "rebuild_report",
     "compare_runs",
+    "run_differences",
     "figures",
+    "undrawn_figures",
     "FIGURE_NAMES",
 ]
 
 #: Files the report writes into a run folder (hold_function.png only for multirate holds).
 REPORT_FILES = (
     "report.md", "pes_time.png", "pes_psd.png", "histograms.png", "bode_open_loop.png",
-    "sensitivity.png", "cases.png", "hold_function.png",
+    "controller_bode.png", "sensitivity.png", "cases.png", "hold_function.png",
 )
 #: Files a run folder needs for its report.
 RUN_INPUTS = (*REQUIRED_RUN_FILES, "pes.npz", "analysis.npz", "analysis.json")
@@ -156,9 +158,82 @@ def _rpe(pes: np.ndarray, start: int, sectors: int) -> tuple[np.ndarray, np.ndar
 
 #: The report's figures, in report order (file ``<name>.png``); see :func:`figures`.
 FIGURE_NAMES = (
-    "pes_time", "pes_psd", "histograms", "bode_open_loop", "sensitivity", "cases",
-    "hold_function", "generalized_hold",
+    "pes_time", "pes_psd", "histograms", "bode_open_loop", "controller_bode", "sensitivity",
+    "cases", "hold_function", "generalized_hold",
 )
+
+
+def cumulative_3sigma(f: np.ndarray, psd: np.ndarray) -> np.ndarray:
+    """``3 sqrt(int_0^f PSD df')`` [%TP] of a one-sided PSD [(%TP)^2/Hz] (trapezoid rule):
+    the 3σ of the signal's content below each frequency; its last value is the 3σ the PSD
+    holds (Welch's estimate of the variance, mean included)."""
+    p = np.nan_to_num(np.asarray(psd, float))
+    area = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(f))])
+    return 3.0 * np.sqrt(area)
+
+
+def worst_margin_case(data: RunData) -> tuple[int | None, str]:
+    """The stable case with the highest sensitivity peak |S|max (the smallest modulus margin
+    1/|S|max) and its margins as text; ``(None, "")`` without a stable case."""
+    cases = data.metrics["cases"]
+    peaks = [(c.get("max_sensitivity_db"), i) for i, c in enumerate(cases)
+             if c.get("stable") and c.get("max_sensitivity_db") is not None]
+    if not peaks:
+        return None, ""
+    i = max(peaks)[1]
+    c = cases[i]
+    parts = [f"|S|max {c['max_sensitivity_db']:.1f} dB"]
+    if c.get("gain_margin_db") is not None:
+        parts.append(f"GM {c['gain_margin_db']:.2f} dB")
+    if c.get("phase_margin_deg") is not None:
+        parts.append(f"PM {c['phase_margin_deg']:.1f}°")
+    return i, ", ".join(parts)
+
+
+def controller_response(data: RunData, f: np.ndarray) -> tuple[np.ndarray, str] | None:
+    """``C(e^{j 2 pi f Ts})`` [A/track] of the run's controller (design.json's state space) and
+    what it is: for a multirate hold the hold-weighted mean of its output rows, the single-rate
+    equivalent of :func:`hddbench.core.plots.plot_hold_function`.  None without a state space."""
+    from ...core.controller import Controller, HoldSchedule
+
+    ss = data.design.get("state_space")
+    if not isinstance(ss, dict) or "D" not in ss:
+        return None
+    segs = np.asarray(data.design.get("hold_schedule") or [1.0], float)
+    try:
+        ctrl = Controller(np.atleast_2d(np.asarray(ss.get("A") or np.zeros((0, 0)), float)),
+                          np.atleast_2d(np.asarray(ss.get("B") or np.zeros((0, 1)), float)),
+                          np.atleast_2d(np.asarray(ss.get("C") or np.zeros((len(segs), 0)),
+                                                   float)),
+                          np.atleast_2d(np.asarray(ss["D"], float)), data.analysis.sample_time,
+                          HoldSchedule(tuple(segs)))
+    except (ValueError, TypeError):
+        return None
+    rows = ctrl.frequency_response(f)
+    if rows.shape[0] != segs.size:
+        return None
+    note = ("single-rate: input -PES, output the current [A]" if segs.size == 1 else
+            f"hold-weighted mean of its {segs.size} hold segments: the single-rate equivalent")
+    return segs @ rows, note
+
+
+def undrawn_figures(data: RunData) -> list[tuple[str, str]]:
+    """The report's figures that apply to this run but could not be drawn: ``(file, why)``.
+
+    The PES figures need the nominal case's PES, which an unstable nominal loop does not have
+    (it is not simulated); a multirate hold's figure then lacks its control-input panel.
+    """
+    an = data.analysis
+    case = an.cases[an.nominal]
+    if case.stable:
+        return []
+    why = (f"the nominal case {case.label} is {UNSTABLE} (spectral radius "
+           f"{data.metrics['cases'][an.nominal].get('spectral_radius', float('nan')):.4f}), so "
+           "it has no PES")
+    out = [(f"{n}.png", why) for n in ("pes_time", "pes_psd", "histograms")]
+    if an.hold_segments.size > 1:
+        out.append(("hold_function.png", "drawn without its control-input panel: " + why))
+    return out
 
 
 def figures(data: RunData, out: Path | None = None,
@@ -205,19 +280,34 @@ def figures(data: RunData, out: Path | None = None,
         draw("pes_time", f"PES with the RPE and the control input, {label}", plots.plot_pes_time,
              series["pes"], rpe, series["control"], hold_b, Ts, an.start, an.sectors, label)
         sources = {s: an.psd_sources[i] for i, s in enumerate(an.sources)}
-        draw("pes_psd", f"PES spectrum and each disturbance's contribution, {label}",
-             plots.plot_psd, an.psd_frequency_hz, an.psd_pes[nom], an.psd_nrpe[nom], sources,
-             label, nyq)
+        fp = an.psd_frequency_hz
+        cum = {"PES": cumulative_3sigma(fp, an.psd_pes[nom]),
+               "NRPE": cumulative_3sigma(fp, an.psd_nrpe[nom])}
+        draw("pes_psd", f"PES spectrum and each disturbance's contribution, with the cumulative "
+             f"3σ, {label}", plots.plot_psd, fp, an.psd_pes[nom], an.psd_nrpe[nom], sources,
+             label, nyq, cum)
         draw("histograms", f"NRPE and PES distributions with ±3σ, {label}",
              plots.plot_histograms, series["pes"][an.start:], nrpe, label,
              mcase.get("nrpe_3sigma"), mcase.get("pes_3sigma"))
     L = np.stack([c.open_loop for c in an.cases])
     labels = an.labels
-    draw("bode_open_loop", "open loop broken at the sampler, all cases", plots.plot_bode,
-         case.frequency_hz, L, labels, nom, case.margins.as_dict(), nyq)
+    stable = [c.stable for c in an.cases]
+    n_bad = stable.count(False)
+    bad = f" ({n_bad}/{len(stable)} cases {UNSTABLE}, red dashed)" if n_bad else ""
+    worst, worst_text = worst_margin_case(data)
+    named = f"; worst margin {labels[worst]} ({worst_text})" if worst is not None else ""
+    draw("bode_open_loop", "open loop broken at the sampler, all cases" + bad + named,
+         plots.plot_bode, case.frequency_hz, L, labels, nom, case.margins.as_dict(), nyq,
+         stable, worst, worst_text)
+    if want("controller_bode"):
+        response = controller_response(data, case.frequency_hz)
+        if response is not None:
+            draw("controller_bode", "the controller's frequency response",
+                 plots.plot_controller_bode, case.frequency_hz, response[0],
+                 str(data.design.get("name", "?")), response[1], nyq)
     draw("sensitivity", "S and T at the sampling instants (and the intersample gain of the "
-         "nominal case)", plots.plot_sensitivity, case.frequency_hz, L, labels, nom,
-         case.position, nyq)
+         "nominal case)" + bad, plots.plot_sensitivity, case.frequency_hz, L, labels, nom,
+         case.position, nyq, stable)
     draw("cases", "NRPE 3σ and RPEpp per model and loop gain", plots.plot_cases,
          data.metrics["cases"], data.name)
     if an.hold_segments.size > 1:
@@ -305,10 +395,13 @@ def _summary(data: RunData) -> str:
                      fmt(s["worst"].get(name)), str(s.get("worst_case", {}).get(name) or "–")])
     text = _table(["figure", "", "mean", "worst", "worst case"], rows, "llrrl")
     bad = s.get("unstable_cases") or []
-    stable = f"Stable on {s.get('stable_cases')} of {len(data.metrics['cases'])} cases."
-    if bad:
-        stable += " **Unstable:** " + ", ".join(bad) + " (excluded from mean and worst)."
-    return stable + "\n\n" + text
+    n = len(data.metrics["cases"])
+    headline = unstable_headline(len(bad), n)
+    if headline:
+        lead = f"**{headline}.** {UNSTABLE}: " + ", ".join(bad) + "."
+    else:
+        lead = f"Stable on all {n} cases."
+    return lead + "\n\n" + text
 
 
 def _table_one(data: RunData) -> str:
@@ -345,7 +438,8 @@ def _cases_table(data: RunData) -> str:
             if c.get(n) is not None and signed.get(n, 0.0) < 0:
                 cell += "†"
             loop.append(cell)
-        rows.append([c["label"], _num(c.get("stable"))]
+        stable = stable_cell(c.get("stable"))
+        rows.append([c["label"], f"**{stable}**" if stable == UNSTABLE else stable]
                     + [_num(c.get(n)) for n, _ in _PES_COLS] + loop)
     return (_table(head, rows, "ll" + "r" * (len(head) - 2)) + "\n\n"
             "† the margin's crossing has a negative sign: the loop fails when the gain "
@@ -375,12 +469,21 @@ _DEFINITIONS = """\
 """
 
 
+def _undrawn(data: RunData) -> str:
+    missing = undrawn_figures(data)
+    if not missing:
+        return ""
+    return ("\n\n**Figures not drawn (or drawn in part):**\n\n"
+            + "\n".join(f"- `{file}`: {why}" for file, why in missing))
+
+
 def _markdown(data: RunData, figs: list[tuple[str, str]]) -> str:
     parts = [
         _header(data),
-        "## Summary (stable cases)\n\n" + _summary(data),
+        "## Summary\n\n" + _summary(data),
         "## Margins and bandwidth (Ohno & Hara, Table I layout)\n\n" + _table_one(data),
-        "## Figures\n\n" + "\n\n".join(f"![{cap}]({name})\n\n*{cap}.*" for name, cap in figs),
+        "## Figures\n\n" + "\n\n".join(f"![{cap}]({name})\n\n*{cap}.*" for name, cap in figs)
+        + _undrawn(data),
         "## Per case\n\n" + _cases_table(data),
         "## Definitions\n\n" + _DEFINITIONS,
     ]
@@ -537,6 +640,42 @@ def _run_names(runs: list[RunData]) -> list[str]:
     return [n if names.count(n) == 1 else f"{n} ({i + 1})" for i, n in enumerate(names)]
 
 
+def run_differences(run_dirs: list[Path]) -> list[str]:
+    """What makes runs not like for like: a differing number of revolutions, seeds or cases.
+
+    Read from each folder's ``config.yaml`` (``simulation.revolutions``) and ``metrics.json``
+    (``seeds``, the case labels); one sentence per differing quantity naming each run's value.
+    A folder whose files cannot be read is left to the comparison itself to refuse.
+    """
+    facts: list[dict[str, Any]] = []
+    for d in run_dirs:
+        d = Path(d)
+        try:
+            cfg = read_config_yaml(d)
+            metrics = read_json(d / "metrics.json")
+        except ResultsError:
+            return []
+        sim = cfg.get("simulation")
+        sim = sim if isinstance(sim, dict) else {}
+        labels = [c.get("case", c.get("label")) for c in metrics.get("cases", [])
+                  if isinstance(c, dict)]
+        facts.append({"revolutions": sim.get("revolutions"), "seeds": metrics.get("seeds"),
+                      "cases": list(dict.fromkeys(labels))})
+    names = [Path(d).name for d in run_dirs]
+    out = []
+    for key, what in (("revolutions", "revolutions"), ("seeds", "seeds")):
+        values = [f[key] for f in facts]
+        if any(v != values[0] for v in values):
+            out.append(f"the runs differ in {what}: " + ", ".join(
+                f"{n} {v if v is not None else '?'}" for n, v in zip(names, values, strict=True)))
+    cases = [f["cases"] for f in facts]
+    if any(c != cases[0] for c in cases):
+        out.append("the runs differ in cases: " + ", ".join(
+            f"{n} {len(c)} case(s)" for n, c in zip(names, cases, strict=True))
+            + " (mean and worst are over different sets)")
+    return out
+
+
 def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Path:
     """One table (``compare.md``, ``compare.csv``) and overlay plots for several runs.
 
@@ -580,7 +719,11 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
         row += [s["worst"].get(m) for m in ("gain_margin_db", "phase_margin_deg")]
         rows.append(row)
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
-        write_compare_csv(tmp / "compare.csv", head, rows)
+        # the delay margin in µs, as its header (and every report) says
+        us = [i for i, h in enumerate(head) if h.startswith("delay_margin_s ")]
+        write_compare_csv(tmp / "compare.csv", head, [
+            [v * 1e6 if i in us and v is not None else v for i, v in enumerate(row)]
+            for row in rows])
         md_rows = []
         for row in rows:
             cells = [str(v) for v in row[:4]]
@@ -606,8 +749,9 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
             (n, r.metrics["cases"]) for n, r in zip(names, runs, strict=True)])
         runs_list = "\n".join(f"- **{n}**: `{r.folder}` ({r.name})"
                               for n, r in zip(names, runs, strict=True))
+        warn = "".join(f"**Warning:** {w}.\n\n" for w in run_differences(run_dirs))
         md = (
-            "# hddbench comparison\n\n" + runs_list + "\n\n"
+            "# hddbench comparison\n\n" + runs_list + "\n\n" + warn
             + _table(md_head, md_rows, "llll" + "r" * (len(head) - 4)) + "\n\n"
             "Mean and worst over each run's stable cases; *nominal* is each run's nominal case "
             "(model 1 at loop gain 1); Bw is the -3 dB bandwidth of S, DM in µs "

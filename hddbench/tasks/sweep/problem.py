@@ -3,16 +3,14 @@
 The sweep's runner, store, executors, tables and plots are problem-free; they call the
 :class:`SweepProblem` of the experiment's plant set (``PlantSet.problem``):
 
-- ``nss`` (the NSS benchmark): modal perturbations of :mod:`hddbench.tasks.sweep.cases`, the loop
-and
-  evaluation of :func:`hddbench.problems.nss_tf.run.run_experiment`, the %TP figures of
+- ``nss`` (the NSS benchmark): modal perturbations of :mod:`hddbench.tasks.sweep.cases`, the
+  loop and evaluation of :func:`hddbench.problems.nss_tf.run.run_experiment`, the %TP figures of
   :data:`SWEEP_METRICS`;
 - ``ieej-ds`` (the IEEJ dual-stage benchmark): :mod:`hddbench.problems.ieej_ds.sweep`.
 
 A problem is looked up by name inside each chunk (:func:`sweep_problem`), so a
-:class:`~hddbench.tasks.sweep.compute.SweepContext` carries only the name and stays picklable for
-the
-process and Dask executors.
+:class:`~hddbench.tasks.sweep.compute.SweepContext` carries only the name and stays picklable
+for the process and Dask executors.
 """
 
 from __future__ import annotations
