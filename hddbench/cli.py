@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -184,11 +185,15 @@ def predict(
         "seeds", "--phases", help="RRO phases: seeds (those the run's seeds draw) | random"
     ),
     json_out: Path | None = typer.Option(None, "--json", help="also write the figures here"),
+    force: bool = typer.Option(False, "--force", help="replace a --json file hddbench wrote"),
 ) -> None:
     """Expected NRPE 3σ, RPEpp, PES 3σ and position 3σ of every case, without simulating."""
     from .config import load_experiment
+    from .output_folders import check_file_target, write_file
     from .predict import PREDICTED_METRICS, predict_experiment
 
+    if json_out is not None:
+        check_file_target(json_out, force, what="prediction file")
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     if cases:
         cfg = cfg.with_cases(cases)
@@ -201,10 +206,9 @@ def predict(
         PREDICTED_METRICS,
     )
     if json_out is not None:
-        from .results import write_json
-
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        write_json(json_out, pred.metrics)
+        record = {"written_by": "hddbench", "kind": "prediction", **pred.metrics}
+        write_file(json_out, json.dumps(record, indent=2, allow_nan=False) + "\n", force=force,
+                   what="prediction file")
         console.print(f"wrote {json_out}")
 
 

@@ -31,8 +31,9 @@ import os
 import re
 import secrets
 import shutil
+import stat
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +48,10 @@ __all__ = [
     "read_marker",
     "reserve",
     "staged_folder",
+    "write_file",
+    "check_file_target",
+    "check_not_an_input",
+    "owned_json",
 ]
 
 #: Marker file of every folder hddbench writes.
@@ -142,6 +147,25 @@ def _check_target(target: Path) -> None:
         raise ResultsError(f"{target} is the filesystem root: choose a folder of its own")
 
 
+def check_not_an_input(target: Path, inputs: list[Path], option: str = "--out") -> None:
+    """Refuse an output that is one of the ``inputs``, holds one, or lies inside one.
+
+    Replacing such a target (``compare A B --out A --force``) would delete or change an input.
+
+    Raises
+    ------
+    ResultsError
+        Naming the input.
+    """
+    out = Path(target).resolve()
+    for item in inputs:
+        src = Path(item).resolve()
+        if out == src or src.is_relative_to(out) or out.is_relative_to(src):
+            how = ("is" if out == src else "holds" if src.is_relative_to(out) else "lies inside")
+            raise ResultsError(f"{option} {target} {how} the input {item}: an output never "
+                               "replaces or changes an input; choose another folder")
+
+
 def _check_replaceable(target: Path, require_marker: bool = True) -> None:
     """Refuse to replace ``target`` unless it is a real folder hddbench wrote."""
     if target.is_symlink():
@@ -205,6 +229,154 @@ def _clean_stale(target: Path) -> None:
                         "delete it to free its space", entry)
 
 
+def _make_parents(folder: Path) -> list[Path]:
+    """Create ``folder`` and its missing parents; those created, outermost first.
+
+    Raises
+    ------
+    ResultsError
+        A parent cannot be created (read-only or full disk, no permission, a file in the way).
+    """
+    missing: list[Path] = []
+    p = Path(folder)
+    while not os.path.lexists(p) and p.parent != p:
+        missing.append(p)
+        p = p.parent
+    created: list[Path] = []
+    for d in reversed(missing):
+        try:
+            d.mkdir()
+        except FileExistsError:
+            continue
+        except OSError as exc:
+            _remove_empty(created)
+            raise _os_error(exc, d, "create the folder") from None
+        created.append(d)
+    return created
+
+
+def _remove_empty(created: list[Path]) -> None:
+    """Remove the folders of :func:`_make_parents` again, innermost first, if still empty."""
+    for d in reversed(created):
+        with contextlib.suppress(OSError):
+            d.rmdir()
+
+
+# --------------------------------------------------------------------------- single files
+def _tmp_name(path: Path) -> Path:
+    """A hidden temporary sibling of ``path`` that keeps its suffix (matplotlib reads it)."""
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}{path.suffix}")
+
+
+def _create_exclusive(path: Path, data: bytes) -> None:
+    """Write ``data`` to a new file ``path`` (``O_EXCL``, no link followed); removed on failure."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW | _CLOEXEC, 0o644)
+    try:
+        _write_all(fd, data)
+    except BaseException:
+        os.close(fd)
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+        raise
+    os.close(fd)
+
+
+def owned_json(path: Path) -> bool:
+    """Whether ``path`` is a JSON file hddbench wrote (a mapping with ``written_by: hddbench``)."""
+    try:
+        if os.path.islink(path) or not os.path.isfile(path) or os.path.getsize(path) > 2**26:
+            return False
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and data.get("written_by") == "hddbench"
+
+
+def check_file_target(path: Path, force: bool = False, *,
+                      owned: Callable[[Path], bool] = owned_json, what: str = "file",
+                      option: str = "--force") -> None:
+    """Refuse, before any work, a file target :func:`write_file` would refuse.
+
+    Raises
+    ------
+    ResultsError
+        ``path`` exists without ``force``, or is a link, a folder or a file hddbench did not
+        write (``owned``).
+    """
+    path = Path(path)
+    if not os.path.lexists(path):
+        return
+    if not force:
+        raise ResultsError(f"{path} already exists; choose another name or pass {option} to "
+                           "replace it")
+    if os.path.islink(path) or not os.path.isfile(path):
+        raise ResultsError(f"{path} is a symbolic link or not a plain file: {option} replaces "
+                           f"only a {what} hddbench wrote; it was left untouched")
+    if not owned(path):
+        raise ResultsError(f"{path} was not written by hddbench: {option} replaces only a "
+                           f"{what} hddbench wrote; it was left untouched")
+
+
+def write_file(path: Path, data: bytes | str, *, force: bool = False,
+               owned: Callable[[Path], bool] = owned_json, what: str = "file",
+               option: str = "--force") -> Path:
+    """Write one file the user named (``predict --json``, a baseline): never through a link,
+    never over a file hddbench did not write, complete or absent.
+
+    The data goes to a hidden temporary sibling created with ``O_EXCL``/``O_NOFOLLOW`` and is
+    then linked into place exclusively (without ``force``) or renamed over an existing file
+    that ``owned`` recognises as hddbench's (with ``force``); a failure (a full disk) removes the
+    temporary file and any folder this call created.
+
+    Raises
+    ------
+    ResultsError
+        ``path`` exists without ``force``; is a link, a folder or another file not hddbench's;
+        appeared meanwhile; or cannot be written.
+    """
+    path = Path(path)
+    body = data.encode("utf-8") if isinstance(data, str) else bytes(data)
+    check_file_target(path, force, owned=owned, what=what, option=option)
+    created = _make_parents(path.parent)
+    tmp = _tmp_name(path)
+    try:
+        _create_exclusive(tmp, body)
+        if force and os.path.lexists(path):
+            os.replace(tmp, path)
+        else:
+            _link_exclusive(tmp, path)
+    except FileExistsError:
+        _discard(tmp, created)
+        raise ResultsError(f"{path} appeared while this {what} was written; it was left "
+                           "untouched and nothing was written") from None
+    except BaseException as exc:
+        _discard(tmp, created)
+        if isinstance(exc, OSError):
+            raise _os_error(exc, path, "write") from None
+        raise
+    return path
+
+
+def _link_exclusive(tmp: Path, path: Path) -> None:
+    """Move ``tmp`` to ``path`` only if nothing is there (a hard link, else a checked rename)."""
+    try:
+        os.link(tmp, path, follow_symlinks=False)
+    except FileExistsError:
+        raise
+    except OSError:  # a filesystem without hard links
+        if os.path.lexists(path):
+            raise FileExistsError(errno.EEXIST, "exists", str(path)) from None
+        os.rename(tmp, path)
+        return
+    os.unlink(tmp)
+
+
+def _discard(tmp: Path, created: list[Path]) -> None:
+    with contextlib.suppress(OSError):
+        os.unlink(tmp)
+    _remove_empty(created)
+
+
 # --------------------------------------------------------------------------- locking
 def _lock_path(target: Path) -> Path:
     return target.parent / f".{target.name}.lock"
@@ -236,9 +408,60 @@ def _try_lock(fd: int) -> bool:
     return True
 
 
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)  # POSIX: never open through a symbolic link
+_CLOEXEC = getattr(os, "O_CLOEXEC", 0)
+#: Largest lock file that may be an hddbench lock (a process id and a newline) [bytes].
+_MAX_LOCK_BYTES = 32
+
+
+def _foreign_lock(lock: Path, what: str) -> ResultsError:
+    return ResultsError(
+        f"{lock} exists and is not an hddbench lock ({what}): it was left untouched; remove it "
+        "yourself or choose another --out"
+    )
+
+
+def _open_lock(lock: Path) -> tuple[int, bool]:
+    """Open ``lock`` (created with ``O_EXCL``, or an earlier run's lock file), never through a
+    link; (fd, whether this call created it).
+
+    An existing path is opened only when it is a plain file of its own (one link) holding at
+    most a process id: a symbolic or hard link to a user's file, a folder or a FIFO is refused
+    and left untouched.
+    """
+    flags = os.O_RDWR | _NOFOLLOW | _CLOEXEC
+    while True:
+        try:
+            return os.open(lock, flags | os.O_CREAT | os.O_EXCL, 0o644), True
+        except FileExistsError:
+            pass
+        if os.path.islink(lock):
+            raise _foreign_lock(lock, "a symbolic link")
+        try:
+            fd = os.open(lock, flags | getattr(os, "O_NONBLOCK", 0))
+        except FileNotFoundError:  # its run released it meanwhile: create it again
+            continue
+        except OSError as exc:
+            if exc.errno in (errno.ELOOP, errno.EMLINK, errno.EISDIR, errno.ENXIO):
+                raise _foreign_lock(lock, "a link, a folder or a device") from None
+            raise
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1 or st.st_size > _MAX_LOCK_BYTES:
+            os.close(fd)
+            what = ("not a plain file" if not stat.S_ISREG(st.st_mode) else
+                    "a hard link to another file" if st.st_nlink != 1 else
+                    f"{st.st_size} bytes, more than a process id")
+            raise _foreign_lock(lock, what)
+        content = os.pread(fd, _MAX_LOCK_BYTES, 0) if hasattr(os, "pread") else b""
+        if content.strip() and not content.strip().isdigit():
+            os.close(fd)
+            raise _foreign_lock(lock, "it holds text, not a process id")
+        return fd, False
+
+
 def _acquire(lock: Path, target: Path) -> int:
     while True:
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        fd, created = _open_lock(lock)
         try:
             locked = _try_lock(fd)
             if not locked:
@@ -246,6 +469,9 @@ def _acquire(lock: Path, target: Path) -> int:
                 owner = os.read(fd, 32).decode(errors="replace").strip()
         except BaseException:
             os.close(fd)
+            if created:
+                with contextlib.suppress(OSError):
+                    os.unlink(lock)
             raise
         if not locked:
             os.close(fd)
@@ -255,15 +481,33 @@ def _acquire(lock: Path, target: Path) -> int:
                 "another --out"
             )
         try:  # the file we locked must still be the one at `lock` (a releaser unlinks it)
-            same = os.path.samestat(os.fstat(fd), os.stat(lock))
+            same = os.path.samestat(os.fstat(fd), os.stat(lock, follow_symlinks=False))
         except FileNotFoundError:
             same = False
         if not same:
             os.close(fd)
             continue
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
+        try:
+            os.ftruncate(fd, 0)
+            _write_all(fd, f"{os.getpid()}\n".encode())
+        except BaseException:  # e.g. a full disk: no lock is left behind
+            _release_lock(lock, fd)
+            raise
         return fd
+
+
+def _release_lock(lock: Path, fd: int) -> None:
+    """Unlink ``lock`` (when it is still the file of ``fd``) and close ``fd``."""
+    with contextlib.suppress(OSError):
+        if os.path.samestat(os.fstat(fd), os.stat(lock, follow_symlinks=False)):
+            os.unlink(lock)
+    os.close(fd)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
 
 
 @contextlib.contextmanager
@@ -299,11 +543,14 @@ def reserve(target: Path, force: bool = False, require_marker: bool = True) -> I
                 f"{target} already exists; choose another --out or pass --force to replace it"
             )
         _check_replaceable(target, require_marker)
+    created = _make_parents(target.parent)
     try:
-        target.parent.mkdir(parents=True, exist_ok=True)
         fd = _acquire(lock, target)
-    except OSError as exc:
-        raise _os_error(exc, target, "write") from None
+    except BaseException as exc:
+        _remove_empty(created)
+        if isinstance(exc, OSError):
+            raise _os_error(exc, target, "write") from None
+        raise
     _HELD[key] = (fd, 1)
     try:
         if os.path.lexists(target):  # re-check under the lock
@@ -314,11 +561,14 @@ def reserve(target: Path, force: bool = False, require_marker: bool = True) -> I
             _check_replaceable(target, require_marker)
         _clean_stale(target)
         yield target
-    finally:
+    except BaseException:
         del _HELD[key]
-        with contextlib.suppress(OSError):
-            os.unlink(lock)
-        os.close(fd)
+        _release_lock(lock, fd)
+        if not os.path.lexists(target):
+            _remove_empty(created)
+        raise
+    del _HELD[key]
+    _release_lock(lock, fd)
 
 
 @contextlib.contextmanager

@@ -30,6 +30,7 @@ its committed baseline; ``hddbench check --all DIR`` does so for every experimen
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tempfile
@@ -43,9 +44,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from .config import StrictModel, load_yaml, validate
 from .errors import EXIT_INTERNAL, ConfigError, HddbenchError, ResultsError, save_traceback
 from .metrics import METRICS
-from .output_folders import name_problem
+from .output_folders import name_problem, write_file
 from .registry import unknown_name_message
-from .results import API_VERSION, now_iso, read_json, read_run, write_json
+from .results import API_VERSION, now_iso, read_json, read_run
 
 __all__ = [
     "BASELINE_FORMAT",
@@ -353,41 +354,25 @@ def write_baseline(record: dict[str, Any], path: Path, force: bool = False) -> P
                 "replace it"
             )
         _check_replaceable_baseline(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from None
-    os.close(fd)
-    try:
-        write_json(Path(tmp), record)
-        os.chmod(tmp, 0o644)
-        if force:
-            os.replace(tmp, path)
-        else:  # exclusive: a baseline that appeared meanwhile is never replaced
-            os.link(tmp, path)
-            os.unlink(tmp)
-    except FileExistsError:
-        Path(tmp).unlink(missing_ok=True)
-        raise ResultsError(f"{path} appeared while this baseline was written; left it") from None
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}; nothing written") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    body = json.dumps(record, indent=2, allow_nan=False) + "\n"
+    write_file(path, body, force=force, owned=_is_baseline, what="baseline")
     return path
+
+
+def _is_baseline(path: Path) -> bool:
+    """Whether ``path`` is a baseline file hddbench wrote (``format`` of a baseline)."""
+    try:
+        data = read_json(path)
+    except ResultsError:
+        return False
+    return isinstance(data, dict) and data.get("format") == BASELINE_FORMAT
 
 
 def _check_replaceable_baseline(path: Path) -> None:
     """``--force`` replaces a baseline file only, never another file or a folder."""
     if path.is_symlink() or not path.is_file():
         raise ResultsError(f"{path} is not a baseline file (a folder or a link): left untouched")
-    try:
-        data = read_json(path)
-    except ResultsError:
-        data = None
-    if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT:
+    if not _is_baseline(path):
         raise ResultsError(
             f"{path} is not an hddbench baseline (no format: {BASELINE_FORMAT}): --force "
             "replaces only baselines; it was left untouched"

@@ -29,6 +29,7 @@ from .analysis import RunAnalysis
 from .cells import cell
 from .errors import ResultsError
 from .metrics import METRICS, PERCENT_PER_TRACK
+from .output_folders import check_not_an_input
 from .results import REQUIRED_RUN_FILES, atomic_directory, read_json, read_run
 
 __all__ = [
@@ -548,6 +549,7 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
 
     if not run_dirs:
         raise ResultsError("compare needs at least one run folder")
+    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])
     problems = {_problem_of(Path(d)) if (Path(d) / "metrics.json").exists() else None
                 for d in run_dirs}
     if problems != {None}:

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..cells import cell
 from ..errors import ResultsError
+from ..output_folders import check_not_an_input
 from ..results import atomic_directory, read_json, read_run
 from .evaluate import SEEK_METRICS
 
@@ -220,6 +221,7 @@ def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
     from ..report import write_compare_csv
     from .plots import plot_compare_seek
 
+    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])
     runs = []
     for d in run_dirs:
         run = read_run(Path(d), SEEK_RUN_INPUTS)
