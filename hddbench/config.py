@@ -37,6 +37,7 @@ from .disturbances import DisturbanceSpec, SourceSettings
 from .errors import ConfigError
 from .plants import PlantSet, load_plant_set
 from .registry import unknown_name_message
+from .user_files import read_user_bytes
 
 __all__ = [
     "StrictModel",
@@ -222,6 +223,69 @@ def _no_duplicate_keys(loader: _StrictLoader, node: yaml.MappingNode, deep: bool
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _no_duplicate_keys)
 
 
+#: Largest number of values a config may hold once its aliases (``*name``) are expanded: a
+#: billion-laughs file (nine nested levels of nine aliases) declares 387 million of them.
+MAX_YAML_VALUES = 200_000
+
+
+def _expanded_size(root: yaml.Node, source: str) -> int:
+    """Values of the document ``root`` with every alias expanded, counted on the node graph.
+
+    Each distinct node is visited once (an alias is the same node object reached again), so
+    the count costs time linear in the file, however many times the aliases multiply it.
+
+    Raises
+    ------
+    ConfigError
+        An anchor that contains an alias of itself, or more than :data:`MAX_YAML_VALUES`
+        values after expansion.
+    """
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            open_nodes.discard(key)
+            children: list[yaml.Node] = []
+            if isinstance(node, yaml.SequenceNode):
+                children = list(node.value)
+            elif isinstance(node, yaml.MappingNode):
+                children = [n for pair in node.value for n in pair]
+            sizes[key] = min(1 + sum(sizes[id(c)] for c in children), 2 * MAX_YAML_VALUES)
+            continue
+        if key in sizes:
+            continue
+        if key in open_nodes:
+            raise ConfigError("an anchor (&name) contains an alias of itself (*name): a config "
+                              "cannot refer to itself", source)
+        open_nodes.add(key)
+        stack.append((node, True))
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend((c, False) for c in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            stack.extend((c, False) for pair in node.value for c in pair)
+    return sizes[id(root)]
+
+
+def _load_bounded(text: str, source: str) -> Any:
+    """Parse YAML with the strict loader, refusing alias expansion beyond
+    :data:`MAX_YAML_VALUES` values *before* any value is constructed or walked."""
+    loader = _StrictLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        count = _expanded_size(node, source)
+        if count > MAX_YAML_VALUES:
+            raise ConfigError(f"holds more than {MAX_YAML_VALUES} values once its aliases "
+                              "(*name) are expanded: not a config (an alias bomb?)", source)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
 def _check_values(data: Any, source: str) -> None:
     """Refuse nesting deeper than MAX_YAML_DEPTH and non-finite numbers (naming their key)."""
     stack: list[tuple[Any, tuple[str, ...]]] = [(data, ())]
@@ -242,19 +306,13 @@ def _check_values(data: Any, source: str) -> None:
 def load_yaml(path: Path) -> dict[str, Any]:
     """Parse a YAML mapping; a missing file or a syntax error names the file (and line).
 
-    Also refused, naming the file: a file over 4 MiB, text that is not UTF-8, a key given
-    twice, nesting deeper than 32 levels, and non-finite numbers (``.inf``, ``.nan``).
+    Also refused, naming the file: a FIFO, device or folder (without reading it), a file over
+    4 MiB, text that is not UTF-8, more than :data:`MAX_YAML_VALUES` values once aliases are
+    expanded (before anything is built from them), a key given twice, nesting deeper than 32
+    levels, and non-finite numbers (``.inf``, ``.nan``).
     """
     path = Path(path)
-    try:
-        if path.is_file() and path.stat().st_size > MAX_YAML_BYTES:
-            raise ConfigError(f"file is larger than {MAX_YAML_BYTES // 2**20} MiB: not a config",
-                              str(path))
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ConfigError("file not found", str(path)) from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read file ({exc.strerror})", str(path)) from None
+    raw = read_user_bytes(path, MAX_YAML_BYTES, what="config")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -262,7 +320,7 @@ def load_yaml(path: Path) -> dict[str, Any]:
         raise ConfigError(f"not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line}); save "
                           "the file as UTF-8", str(path)) from None
     try:
-        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+        data = _load_bounded(text, str(path))
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

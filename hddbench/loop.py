@@ -40,6 +40,7 @@ noise (NSS), or minus the written-in runout when ``e = dRRO - y`` (IEEJ).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -302,6 +303,8 @@ class ClosedLoop:
         """max |eig(F)|: the loop is stable iff it is < 1 (computed once)."""
         if self.order == 0:
             return 0.0
+        if not np.all(np.isfinite(self.F)):  # overflowed coefficients: no bounded response
+            return math.inf
         return float(np.max(np.abs(np.linalg.eigvals(self.F))))
 
     @property

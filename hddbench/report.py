@@ -23,11 +23,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .analysis import RunAnalysis
 from .cells import cell
-from .errors import ResultsError
+from .config import load_yaml
+from .errors import ConfigError, ResultsError
 from .metrics import METRICS, PERCENT_PER_TRACK
 from .output_folders import check_not_an_input
 from .results import REQUIRED_RUN_FILES, atomic_directory, read_json, read_run
@@ -117,11 +117,13 @@ def read_config_yaml(folder: Path) -> dict[str, Any]:
     ResultsError
         Missing or not YAML, naming the file.
     """
+    path = Path(folder) / "config.yaml"
     try:
-        config: dict[str, Any] = yaml.safe_load((folder / "config.yaml").read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ResultsError(f"{folder}/config.yaml: cannot read ({exc})") from None
-    return config
+        if path.is_file() and not path.is_symlink() and path.stat().st_size == 0:
+            return {}
+        return load_yaml(path)  # bounded like every config: no alias bomb, no FIFO, no NaN
+    except ConfigError as exc:
+        raise ResultsError(f"{path}: cannot read ({exc.detail})") from None
 
 
 def write_compare_csv(path: Path, head: list[str], rows: list[list[Any]]) -> None:
@@ -445,10 +447,7 @@ def _problem_report(folder: Path, problem: str, run_info: dict[str, Any] | None)
     if problem != "ieej-ds":
         raise ResultsError(f"{folder}: no report for benchmark problem '{problem}'")
     run = run_info if run_info is not None else read_json(folder / "run.json")
-    try:
-        config = yaml.safe_load((folder / "config.yaml").read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ResultsError(f"{folder}/config.yaml: cannot read ({exc})") from None
+    config = read_config_yaml(folder)
     return write_ieej_report(folder, run, config, read_json(folder / "metrics.json"))
 
 

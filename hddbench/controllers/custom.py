@@ -126,7 +126,27 @@ class LinearSection(BaseModel):
         return load_mat_system(self.file, self.variables)
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(A, B, C, D) with B a column and C, D one row per output."""
+        """(A, B, C, D) with B a column and C, D one row per output.
+
+        Raises
+        ------
+        ConfigError
+            A realisation entry that is not finite or above :data:`MAX_COEFFICIENT` in
+            magnitude (the loop's products would overflow), or a mis-shaped matrix.
+        """
+        mats = self._matrices()
+        for name, M in zip("ABCD", mats, strict=True):
+            if M.size and not np.all(np.isfinite(M)):
+                raise ConfigError(f"{name} of the realisation holds a non-finite value")
+            peak = float(np.max(np.abs(M))) if M.size else 0.0
+            if peak > MAX_COEFFICIENT:
+                raise ConfigError(f"{name} of the realisation has an entry of magnitude "
+                                  f"{peak:.3g}; allowed at most {MAX_COEFFICIENT:.0e} (beyond it "
+                                  "the loop's arithmetic overflows: check the coefficients' "
+                                  "scale and that den[0] is not near zero)")
+        return mats
+
+    def _matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         if self.file is not None:
             return self.load().matrices()
         if self.num is not None:
@@ -156,6 +176,11 @@ class LinearSection(BaseModel):
         if C.shape != (r, n):
             raise ConfigError(f"C must be {r} x {n} (outputs x states), got {C.shape}")
         return A, B, C, D
+
+
+#: Largest magnitude of a controller realisation's entry (A, B, C, D after normalising by
+#: den[0]): a servo controller in tracks and A is many decades below it.
+MAX_COEFFICIENT = 1.0e12
 
 
 def _rows(value: Any) -> int:

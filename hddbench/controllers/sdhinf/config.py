@@ -12,6 +12,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from ...limits import cells_problem, segments_problem
 from .generalised_plant import WeightParameters
 from .holds import parse_implementation
 
@@ -134,8 +135,6 @@ class SdhinfConfig(BaseModel):
     @field_validator("cells")
     @classmethod
     def _cells_within_limit(cls, value: int) -> int:
-        from ...limits import cells_problem
-
         problem = cells_problem(value)
         if problem is not None:
             raise ValueError(problem)
@@ -144,8 +143,23 @@ class SdhinfConfig(BaseModel):
     @field_validator("implementation")
     @classmethod
     def _known_implementation(cls, value: str) -> str:
-        parse_implementation(value, 1)
+        kind, r = parse_implementation(value, 1)
+        problem = segments_problem(r, f"implementation {value}: hold segments")
+        if problem is not None:  # before any synthesis
+            raise ValueError(problem)
         return value
+
+    @model_validator(mode="after")
+    def _segments_fit(self) -> SdhinfConfig:
+        kind, r = parse_implementation(self.implementation, self.cells)
+        if kind == "nonuniform" and r * self.min_segment > 1.0 + 1e-12:
+            raise ValueError(
+                f"implementation {self.implementation}: {r} segments of at least min_segment = "
+                f"{self.min_segment:g} Ts take {r * self.min_segment:g} Ts, more than one period"
+                f" (use at most {int(1.0 / self.min_segment + 1e-9)} segments or a smaller "
+                "min_segment)"
+            )
+        return self
 
     def weights(self, sample_time: float) -> WeightParameters:
         """The weights for a controller at Ts = ``sample_time`` [s]."""

@@ -248,11 +248,10 @@ def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
         A folder is not a complete IEEJ run, or ``out_dir`` exists without ``force``.
     """
 
-    import yaml
 
     from ... import plots
     from ...metrics import METRICS
-    from ...report import write_compare_csv
+    from ...report import read_config_yaml, write_compare_csv
     from ...results import atomic_directory, read_json, read_run
 
     runs = []
@@ -260,7 +259,7 @@ def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
         d = Path(d)
         run = read_run(d, ("run.json", "config.yaml", "metrics.json", "design.json",
                            "analysis.npz", "analysis.json"))
-        config = yaml.safe_load((d / "config.yaml").read_text()) or {}
+        config = read_config_yaml(d)
         runs.append((d, run, config, read_json(d / "metrics.json"), read_json(d / "design.json"),
                      IeejAnalysis.read(d)))
     folders = [r[0].name for r in runs]
