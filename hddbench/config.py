@@ -37,7 +37,7 @@ from .disturbances import DisturbanceSpec, SourceSettings
 from .errors import ConfigError
 from .plants import PlantSet, load_plant_set
 from .registry import unknown_name_message
-from .user_files import read_user_bytes
+from .user_files import cut, read_user_bytes
 
 __all__ = [
     "StrictModel",
@@ -344,10 +344,12 @@ def _describe(err: dict[str, Any]) -> str:
     if kind == "missing":
         return "required key is missing"
     if kind == "literal_error" and "expected" in ctx:
-        return f"value {err.get('input')!r} is not allowed (allowed: {ctx['expected']})"
+        return f"value {cut(err.get('input'), quote=True)} is not allowed (allowed: " \
+               f"{ctx['expected']})"
     value = err.get("input")
+    msg = cut(msg, 300)
     if isinstance(value, (str, int, float, bool)) or (isinstance(value, list) and len(value) < 8):
-        return f"{msg} (got {value!r})"
+        return f"{msg} (got {cut(value, quote=True)})"
     return msg
 
 
@@ -422,7 +424,7 @@ def _problem_disturbances(raw: dict[str, Any], path: Path | None) -> Any:
 
     mod = importlib.import_module(_PROBLEM_DISTURBANCES[raw["name"]])
     cfg = validate(mod.IeejDisturbanceConfig, raw, str(path) if path else "disturbances")
-    return mod.resolve_files(cfg, path.parent) if path is not None else cfg
+    return mod.resolve_files(cfg, path.parent, str(path)) if path is not None else cfg
 
 
 @dataclass(frozen=True)

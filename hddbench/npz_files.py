@@ -24,6 +24,7 @@ from numpy.lib import format as npy_format
 from numpy.typing import NDArray
 
 from .errors import ConfigError, SimulationError
+from .user_files import check_values, read_user_bytes_head
 
 __all__ = ["ArrayHeader", "read_headers", "read_arrays", "read_table_arrays", "check_stored_npz",
            "MAX_ABS_VALUE", "MAX_REPLAY_BYTES"]
@@ -49,21 +50,35 @@ class ArrayHeader:
     stored_bytes: int  # uncompressed size of the member, as the zip declares it
 
 
-def _open_zip(path: Path) -> zipfile.ZipFile:
+@dataclass(frozen=True)
+class _Use:
+    """What an ``.npz`` is read for, in the words of its messages."""
+
+    noun: str  # "replay file", "feedforward table"
+    expect: str  # what such a file holds
+    values: str  # what its arrays hold
+    key: str
+
+
+_REPLAY = _Use("replay file", "a replay is an .npz with arrays torque, sensor, flutter, rro "
+               "(numpy.savez)", "a replayed sequence holds real numbers", _KEY)
+_TABLE = _Use("feedforward table", "a feedforward table is an .npz of named 1-D arrays "
+              "(numpy.savez)", "a feedforward table holds real numbers", "feedforward.file")
+
+
+def _open_zip(path: Path, use: _Use = _REPLAY) -> zipfile.ZipFile:
     where = str(path)
-    if not path.is_file():
-        raise ConfigError("replay file not found (or not a file)", where, _KEY)
-    with path.open("rb") as fh:
-        head = fh.read(6)
+    try:
+        head = read_user_bytes_head(path, 6)
+    except ConfigError as exc:
+        raise ConfigError(f"{use.noun}: {exc.detail}", where, use.key) from None
     if head == b"\x93NUMPY":
-        raise ConfigError("this is a single-array .npy file; a replay is an .npz with arrays "
-                          "torque, sensor, flutter, rro (numpy.savez)", where, _KEY)
+        raise ConfigError(f"this is a single-array .npy file; {use.expect}", where, use.key)
     try:
         return zipfile.ZipFile(path)
     except (zipfile.BadZipFile, OSError, ValueError, EOFError):
-        raise ConfigError("not a readable .npz file (truncated, corrupt, or another format); a "
-                          "replay is an .npz with arrays torque, sensor, flutter, rro "
-                          "(numpy.savez)", where, _KEY) from None
+        raise ConfigError(f"not a readable .npz file (truncated, corrupt, or another format); "
+                          f"{use.expect}", where, use.key) from None
 
 
 class _BadHeader(ValueError):
@@ -87,7 +102,8 @@ def _header(zf: zipfile.ZipFile, name: str) -> ArrayHeader:
                        int(info.file_size))
 
 
-def read_headers(path: Path, names: tuple[str, ...]) -> dict[str, ArrayHeader]:
+def read_headers(path: Path, names: tuple[str, ...], use: _Use = _REPLAY
+                 ) -> dict[str, ArrayHeader]:
     """The declared shape and dtype of each of ``names`` in the ``.npz`` at ``path``.
 
     Raises
@@ -99,18 +115,18 @@ def read_headers(path: Path, names: tuple[str, ...]) -> dict[str, ArrayHeader]:
     """
     path = Path(path)
     where = str(path)
-    with _open_zip(path) as zf:
+    with _open_zip(path, use) as zf:
         members = set(zf.namelist())
         out = {}
         for name in names:
             if f"{name}.npy" not in members:
-                raise SimulationError(f"{where}: replay file has no array '{name}' (needs "
+                raise SimulationError(f"{where}: {use.noun} has no array '{name}' (needs "
                                       f"{', '.join(names)})")
             try:
                 out[name] = _header(zf, name)
             except _BadHeader as exc:
                 raise ConfigError(f"array '{name}' has no valid .npy header ({exc})", where,
-                                  _KEY) from None
+                                  use.key) from None
     return out
 
 
@@ -129,18 +145,20 @@ def read_table_arrays(path: Path, source: str, key: str) -> dict[str, NDArray[np
     path = Path(path)
     where = f"{path.name}"
     try:
-        with _open_zip(path) as zf:
+        with _open_zip(path, _TABLE) as zf:
             names = [n[:-4] for n in zf.namelist() if n.endswith(".npy")]
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc.detail}", source, key) from None
+    if not names:
+        raise ConfigError(f"{where}: holds no arrays; {_TABLE.expect}", source, key)
     try:
-        headers = read_headers(path, tuple(names))
+        headers = read_headers(path, tuple(names), _TABLE)
         for h in headers.values():
             if h.shape:
-                _check_header(h, h.shape[-1], where)
+                _check_header(h, h.shape[-1], where, _TABLE)
             else:  # a single number: only its kind matters
                 _check_header(ArrayHeader(h.name, (1,), h.dtype, False, h.dtype.itemsize), 1,
-                              where)
+                              where, _TABLE)
     except (ConfigError, SimulationError) as exc:
         detail = exc.detail if isinstance(exc, ConfigError) else str(exc)
         raise ConfigError(f"{where}: {detail}", source, key) from None
@@ -191,17 +209,19 @@ def check_stored_npz(path: Path) -> None:
         raise ResultsError(f"{path}: not a readable .npz (truncated or corrupt); {redo}") from None
 
 
-def _check_header(h: ArrayHeader, need: int, where: str) -> None:
+def _check_header(h: ArrayHeader, need: int, where: str, use: _Use = _REPLAY) -> None:
     kind = h.dtype.kind
     if h.dtype.hasobject or kind not in "fiu":
         what = _KINDS.get(kind, f"dtype {h.dtype}")
-        raise ConfigError(f"array '{h.name}' holds {what}; a replayed sequence holds real numbers "
-                          "(float or integer arrays)", where, _KEY)
+        raise ConfigError(f"array '{h.name}' holds {what}; {use.values} (float or integer "
+                          "arrays)", where, use.key)
     if len(h.shape) not in (1, 2):
-        raise ConfigError(f"array '{h.name}' is {len(h.shape)}-D (shape {h.shape}); a replay array "
-                          "is 1-D (one seed) or 2-D (seeds x samples)", where, _KEY)
+        shape = ("is 1-D (one seed) or 2-D (seeds x samples)" if use is _REPLAY else
+                 "is 1-D (one value per sample)")
+        raise ConfigError(f"array '{h.name}' is {len(h.shape)}-D (shape {h.shape}); a "
+                          f"{use.noun} array {shape}", where, use.key)
     if 0 in h.shape:
-        raise ConfigError(f"array '{h.name}' is empty (shape {h.shape})", where, _KEY)
+        raise ConfigError(f"array '{h.name}' is empty (shape {h.shape})", where, use.key)
     if h.shape[-1] != need:
         raise SimulationError(
             f"{where}: array '{h.name}' has {h.shape[-1]} samples per seed but the simulation "
@@ -210,10 +230,10 @@ def _check_header(h: ArrayHeader, need: int, where: str) -> None:
     data_bytes = int(np.prod(h.shape)) * h.dtype.itemsize
     if h.stored_bytes < data_bytes:
         raise ConfigError(f"array '{h.name}' is truncated: its header declares {data_bytes} bytes "
-                          f"of data, the file holds {h.stored_bytes}", where, _KEY)
+                          f"of data, the file holds {h.stored_bytes}", where, use.key)
     if h.stored_bytes > data_bytes + 65536:
         raise ConfigError(f"array '{h.name}' declares {h.stored_bytes} bytes for {data_bytes} "
-                          "bytes of data: not a plain numpy array", where, _KEY)
+                          "bytes of data: not a plain numpy array", where, use.key)
 
 
 def read_arrays(path: Path, needs: Mapping[str, int]) -> dict[str, NDArray[np.float64]]:
@@ -254,13 +274,6 @@ def read_arrays(path: Path, needs: Mapping[str, int]) -> dict[str, NDArray[np.fl
         raise ConfigError("cannot read the arrays (truncated or corrupt file)", where,
                           _KEY) from None
     for name, arr in out.items():
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            seed, k = (int(i) for i in np.argwhere(bad)[0])
-            raise ConfigError(f"array '{name}' has a non-finite value ({arr[seed, k]}) at seed "
-                              f"row {seed}, sample {k}", where, _KEY)
-        peak = float(np.max(np.abs(arr)))
-        if peak > MAX_ABS_VALUE:
-            raise ConfigError(f"array '{name}' has a value of magnitude {peak:.3g}; allowed at "
-                              f"most {MAX_ABS_VALUE:.0e} (tracks or A)", where, _KEY)
+        check_values(arr, MAX_ABS_VALUE, what=f"array '{name}'", source=where, key=_KEY,
+                     unit="(tracks or A)", axes=("seed row", "sample"))
     return out

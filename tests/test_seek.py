@@ -376,7 +376,8 @@ def test_bad_table_is_one_line_exit_2(tmp_path, kind):
     res = runner.invoke(app, ["simulate", str(path), "--out", str(tmp_path / "o")])
     assert res.exit_code == 2, res.output
     lines = [ln for ln in res.output.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and ("NaN" in lines[0] or "must match" in lines[0]), res.output
+    assert len(lines) == 1 and ("non-finite value (nan)" in lines[0]
+                               or "must match" in lines[0]), res.output
 
 
 def test_table_longer_than_the_seek_is_an_error(tmp_path):

@@ -28,6 +28,7 @@ from typing import Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from ..config import (
+    MAX_SEED,
     ControllerSpec,
     DisturbanceConfig,
     OnPlantSet,
@@ -43,6 +44,7 @@ from ..config import (
 )
 from ..errors import ConfigError
 from ..plants import PlantSet
+from ..user_files import cut
 
 __all__ = [
     "SeekSettings",
@@ -56,16 +58,29 @@ __all__ = [
 
 DEFAULT_SEEK_DESIGN_PLANT = "nss-v2-seek-nominal"
 
+#: Bounds of a seek that runs in bounded time and memory: the stop time and the windows after
+#: the input [s] (1 s is 26,400 periods at the NSS Ts, 50 times the toolbox's 20 ms); the seek
+#: distance [track] (a full stroke is below a million tracks); the FSC input samples N (the
+#: dgglse solve grows as N^3: 2000 samples, 76 ms of input, take about a second).
+MAX_SEEK_DURATION_S = 1.0
+MAX_SEEK_DISTANCE_TRACK = 1.0e6
+MAX_FSC_SAMPLES = 2000
+MAX_FFT_POINTS = 2**20
+
 
 class SeekSettings(StrictModel):
     """The seek problem's rules (BENCHMARK.md; the toolbox's ``evseek`` and ``fscsim``)."""
 
-    distances_track: list[float] = Field([1.0, 10.0], min_length=1)
-    duration_s: float = Field(0.020, gt=0.0, description="stop time [s] (toolbox: 20 ms)")
+    distances_track: list[float] = Field([1.0, 10.0], min_length=1, max_length=100)
+    duration_s: float = Field(0.020, gt=0.0, le=MAX_SEEK_DURATION_S,
+                              description="stop time [s] (toolbox: 20 ms)")
     output_points: int = Field(10, ge=1, le=100, description="output grid points per Ts")
-    settle_band_track: float = Field(0.1, gt=0.0, description="seek-time band +- [track]")
-    residual_time_s: float = Field(0.010, gt=0.0, description="residual-vibration window [s]")
-    fft_points: int = Field(16384, ge=256, description="zero-padded FFT length (toolbox 2^14)")
+    settle_band_track: float = Field(0.1, gt=0.0, le=MAX_SEEK_DISTANCE_TRACK,
+                                     description="seek-time band +- [track]")
+    residual_time_s: float = Field(0.010, gt=0.0, le=MAX_SEEK_DURATION_S,
+                                   description="residual-vibration window [s]")
+    fft_points: int = Field(16384, ge=256, le=MAX_FFT_POINTS,
+                            description="zero-padded FFT length (toolbox 2^14)")
     residual_band_hz: tuple[float, float] = Field(
         (1000.0, 20000.0), description="band of the residual-vibration peak [Hz]"
     )
@@ -74,9 +89,9 @@ class SeekSettings(StrictModel):
     @classmethod
     def _nonzero(cls, v: list[float]) -> list[float]:
         for d in v:
-            if not math.isfinite(d) or d == 0.0:
+            if not math.isfinite(d) or d == 0.0 or abs(d) > MAX_SEEK_DISTANCE_TRACK:
                 raise ValueError(f"a seek distance must be a finite, non-zero number of tracks "
-                                 f"(got {d})")
+                                 f"of magnitude at most {MAX_SEEK_DISTANCE_TRACK:.0e}")
         if len(set(v)) != len(v):
             raise ValueError("seek distances must be distinct")
         return v
@@ -105,13 +120,16 @@ class TableFeedforward(StrictModel):
     column: str
     reference: str | None = None
     distance_track: float | None = None
-    samples: int | None = Field(None, ge=1, description="expected table length (checked)")
+    samples: int | None = Field(None, ge=1, le=10_000,
+                                description="expected table length (checked)")
 
     @field_validator("distance_track")
     @classmethod
     def _nonzero(cls, v: float | None) -> float | None:
-        if v is not None and (not math.isfinite(v) or v == 0.0):
-            raise ValueError(f"the table's distance must be finite and non-zero (got {v})")
+        if v is not None and (not math.isfinite(v) or v == 0.0
+                              or abs(v) > MAX_SEEK_DISTANCE_TRACK):
+            raise ValueError(f"the table's distance must be finite, non-zero and of magnitude "
+                             f"at most {MAX_SEEK_DISTANCE_TRACK:.0e} tracks (got {cut(v)})")
         return v
 
 
@@ -129,7 +147,7 @@ class FscFeedforward(StrictModel):
 
     kind: Literal["fsc"]
     name: str | None = None
-    samples: int = Field(23, ge=1, le=10000, description="N, input samples of the seek")
+    samples: int = Field(23, ge=1, le=MAX_FSC_SAMPLES, description="N, input samples of the seek")
     samples_by_distance: dict[float, int] = Field(
         default_factory=dict, description="N per seek distance [track] (else samples)"
     )
@@ -137,14 +155,15 @@ class FscFeedforward(StrictModel):
     base: Literal["energy", "rate"] = "rate"
     frequencies_hz: list[float] = Field(default_factory=list)
     band_pct: float = Field(5.0, ge=0.0, lt=100.0)
-    weight: float = Field(100.0, ge=0.0)
+    weight: float = Field(100.0, ge=0.0, le=1e12)
     delay: bool = Field(True, description="design model with its input delay")
     plant: str = DEFAULT_SEEK_DESIGN_PLANT
     reference_plant: str | None = Field(
         None, description="plant set whose first case's response is the reference trajectory "
         "(default: the design model's)"
     )
-    reference_time_s: float = Field(0.005, gt=0.0, description="reference beyond the input [s]")
+    reference_time_s: float = Field(0.005, gt=0.0, le=MAX_SEEK_DURATION_S,
+                                    description="reference beyond the input [s]")
 
     @model_validator(mode="after")
     def _shaped(self) -> FscFeedforward:
@@ -152,8 +171,8 @@ class FscFeedforward(StrictModel):
             raise ValueError("cost: shaped needs frequencies_hz (e.g. [3000, 4100, 5000, 7000])")
         if any(f <= 0.0 or not math.isfinite(f) for f in self.frequencies_hz):
             raise ValueError("frequencies_hz must be finite and > 0 Hz")
-        if any(not 1 <= n <= 10000 for n in self.samples_by_distance.values()):
-            raise ValueError("samples_by_distance: every N must be in 1..10000")
+        if any(not 1 <= n <= MAX_FSC_SAMPLES for n in self.samples_by_distance.values()):
+            raise ValueError(f"samples_by_distance: every N must be in 1..{MAX_FSC_SAMPLES}")
         return self
 
     def samples_for(self, distance_track: float) -> int:
@@ -171,7 +190,14 @@ class SeekSimulation(StrictModel):
     """Seeds (only with disturbances) and the engine."""
 
     seeds: int = Field(1, gt=0)
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, le=MAX_SEED, description="first seed (a 32-bit unsigned integer)")
+
+    @model_validator(mode="after")
+    def _seeds_fit(self) -> SeekSimulation:
+        if self.seed + self.seeds - 1 > MAX_SEED:
+            raise ValueError(f"seed + seeds - 1 = {self.seed + self.seeds - 1} exceeds {MAX_SEED}"
+                             " (seeds are 32-bit unsigned integers)")
+        return self
     engine: Literal["blocked", "periodic"] = "blocked"
 
 
@@ -284,6 +310,11 @@ def load_seek_experiment(path: Path) -> SeekConfig:
     base = path.parent
     plant_selection, plants = resolve_plant(exp.plant, base, source)
     dist, replay = resolve_disturbances(exp.disturbances, base, source)
+    if dist is not None and not isinstance(dist, DisturbanceConfig):
+        raise ConfigError(f"disturbance set '{getattr(dist, 'name', '?')}' belongs to another "
+                          "benchmark problem: a seek on the NSS plants takes the NSS sources "
+                          "(none, nss, a file of them, or {replay: file.npz})", source,
+                          "disturbances")
     raw_ffs = exp.feedforward if isinstance(exp.feedforward, list) else [exp.feedforward]
     if not raw_ffs:
         raise ConfigError("give at least one feedforward", source, "feedforward")

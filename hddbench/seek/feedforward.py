@@ -8,7 +8,6 @@ head position at ``t = k Ts`` (the reference trajectory of a two-degree-of-freed
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,7 +16,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
+from ..npz_files import MAX_ABS_VALUE, read_table_arrays
 from ..plants import PlantSet
+from ..user_files import check_values, cut, read_user_text
+
+#: Most samples of a feedforward table (at Ts = 37.9 us, 0.38 s: far beyond any short seek).
+MAX_TABLE_SAMPLES = 10_000
 
 __all__ = ["FeedforwardInput", "read_table", "table_feedforward", "build_feedforward",
            "feedforward_records"]
@@ -68,22 +72,55 @@ class FeedforwardInput:
                                 {**self.info, "scaled_from_track": self.distance_track})
 
 
-def read_table(path: Path, source: str, key: str) -> dict[str, NDArray[np.float64]]:
-    """Columns of a ``.csv`` (header row, ``#`` comment lines) or arrays of a ``.npz``."""
-    try:
-        if path.suffix == ".npz":  # headers checked first: real arrays only (hddbench.npz_files)
-            from ..npz_files import read_table_arrays
+#: Largest feedforward table file read [bytes] (a table at Ts of a 20 ms seek is ~600 rows).
+MAX_TABLE_BYTES = 16 * 2**20
 
-            return read_table_arrays(path, source, f"{key}.file")
-        lines = [ln for ln in path.read_text().splitlines() if ln.strip() and
-                 not ln.lstrip().startswith("#")]
-        data = np.genfromtxt(io.StringIO("\n".join(lines)), delimiter=",", names=True,
-                             dtype=float, deletechars="")
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"cannot read feedforward table {path.name} ({exc})", source,
-                          f"{key}.file") from None
-    names = data.dtype.names or ()
-    return {n: np.atleast_1d(np.asarray(data[n], float)) for n in names}
+
+def read_table(path: Path, source: str, key: str) -> dict[str, NDArray[np.float64]]:
+    """Columns of a ``.csv`` (header row, ``#`` comments) or arrays of a ``.npz``.
+
+    The file is read through :func:`hddbench.user_files.read_user_text` (a regular file of at
+    most :data:`MAX_TABLE_BYTES`); a CSV needs a header row and at least one data row, every row
+    as many numbers as the header has names.  Column names are stripped, spaces become ``_``.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``source``, ``key.file``, the table and the row.
+    """
+    fkey = f"{key}.file"
+    if path.suffix == ".npz":  # headers checked first: real arrays only (hddbench.npz_files)
+        return read_table_arrays(path, source, fkey)
+    text = read_user_text(path, MAX_TABLE_BYTES, source, fkey, "feedforward table")
+    rows = []
+    for number, line in enumerate(text.splitlines(), 1):
+        body = line.split("#", 1)[0].strip()
+        if body:
+            rows.append((number, body))
+    if not rows:
+        raise ConfigError(f"feedforward table {path.name} is empty (or only comments): it needs "
+                          "a header row of column names and one row of numbers per sample",
+                          source, fkey)
+    names = [n.strip().replace(" ", "_") for n in rows[0][1].split(",")]
+    if len(rows) == 1:
+        raise ConfigError(f"feedforward table {path.name} has a header row but no data rows",
+                          source, fkey)
+    if any(not n for n in names) or len(set(names)) != len(names):
+        raise ConfigError(f"feedforward table {path.name}: the header row (line {rows[0][0]}) "
+                          f"needs distinct, non-empty column names (got {cut(rows[0][1])})",
+                          source, fkey)
+    data = np.empty((len(rows) - 1, len(names)))
+    for i, (number, body) in enumerate(rows[1:]):
+        cells = body.split(",")
+        if len(cells) != len(names):
+            raise ConfigError(f"feedforward table {path.name}, line {number}: {len(cells)} values "
+                              f"for {len(names)} columns", source, fkey)
+        try:
+            data[i] = [float(c) for c in cells]
+        except ValueError:
+            raise ConfigError(f"feedforward table {path.name}, line {number}: not a row of "
+                              f"numbers ({cut(body)})", source, fkey) from None
+    return {n: data[:, j].copy() for j, n in enumerate(names)}
 
 
 def table_feedforward(spec: Any, distance_track: float) -> FeedforwardInput:
@@ -100,15 +137,17 @@ def table_feedforward(spec: Any, distance_track: float) -> FeedforwardInput:
 
     def column(name: str, what: str) -> NDArray[np.float64]:
         if name not in cols:
-            raise ConfigError(f"{what} column '{name}' is not in {spec.path.name} (columns: "
-                              f"{', '.join(cols) or 'none'})", source, f"{key}.{what}")
+            raise ConfigError(f"{what} column '{cut(name)}' is not in {spec.path.name} (columns: "
+                              f"{cut(', '.join(cols) or 'none', 120)})", source, f"{key}.{what}")
         v = cols[name]
         if v.size == 0:
             raise ConfigError(f"{what} column '{name}' is empty", source, f"{key}.{what}")
-        bad = np.flatnonzero(~np.isfinite(v))
-        if bad.size:
-            raise ConfigError(f"{what} column '{name}' has a NaN or infinite entry at sample "
-                              f"{int(bad[0])}", source, f"{key}.{what}")
+        if v.size > MAX_TABLE_SAMPLES:
+            raise ConfigError(f"{what} column '{name}' has {v.size} samples; a seek's table has "
+                              f"at most {MAX_TABLE_SAMPLES}", source, f"{key}.{what}")
+        label = "column" if what == "column" else f"{what} column"
+        check_values(v, MAX_ABS_VALUE, what=f"{label} '{name}' of {spec.path.name}",
+                     source=source, key=f"{key}.{what}", unit="(A or track)")
         return v
 
     u = column(cfg.column, "column")

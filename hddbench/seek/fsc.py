@@ -187,7 +187,10 @@ def design_fsc(spec: Any, timing: Timing, distance_track: float) -> FeedforwardI
     has_delay = bool(np.any(G1))
     N = cfg.samples_for(distance_track)
     steps = N + 1 if has_delay else N
-    target = rest_state(plant, distance_track)
+    try:
+        target = rest_state(plant, distance_track)
+    except DesignError as exc:
+        raise ConfigError(f"design model '{cfg.plant}': {exc}", source, f"{key}.plant") from None
     E_all = _impulse_matrix(Phi, G0, G1, N, steps)
     L, S = fsc_problem(cfg, N, Ts)
     E = E_all @ S

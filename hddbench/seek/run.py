@@ -56,6 +56,17 @@ def seek_inputs(cfg: SeekConfig) -> tuple[list[FeedforwardInput], list[SeekInput
     """Every feedforward at every distance (x every seed with disturbances), in that order."""
     ffs = [build_feedforward(spec, cfg.plants, d) for spec in cfg.feedforwards
            for d in cfg.settings.distances_track]
+    _, _, periods = seek_grid(cfg.plants.timing.sample_time, cfg.settings.duration_s,
+                              cfg.settings.output_points)
+    for ff, spec in zip(ffs, [s for s in cfg.feedforwards for _ in cfg.settings.distances_track],
+                        strict=True):
+        if ff.control.size > periods:
+            what = (f"table {spec.path.name}" if spec.path is not None
+                    else "FSC input with its reference_time_s")
+            raise ConfigError(
+                f"feedforward '{ff.name}' ({what}) has {ff.control.size} samples but the seek "
+                f"lasts only {periods} periods; lengthen seek.duration_s or shorten the input",
+                spec.source, spec.key)
     seeded = cfg.disturbances is not None and _any_source(cfg) or cfg.replay_path is not None
     seeds: list[int | None] = (
         list(range(cfg.simulation.seed, cfg.simulation.seed + cfg.simulation.seeds))

@@ -42,6 +42,7 @@ from threadpoolctl import threadpool_limits
 
 from ...config import SourceConfig, StrictModel
 from ...errors import ConfigError
+from ...user_files import check_values, cut, read_user_text
 from .plants import FAST_STEPS, IEEJ_TIMING
 
 __all__ = [
@@ -108,12 +109,18 @@ class IeejDisturbanceConfig(StrictModel):
         return "port" if self.mode == "port" else "exact"
 
 
-def resolve_files(cfg: IeejDisturbanceConfig, base: Path) -> IeejDisturbanceConfig:
-    """``cfg`` with a relative ``rro.file`` made relative to ``base`` (the file naming it)."""
-    if cfg.rro.file is None or Path(cfg.rro.file).is_absolute():
+def resolve_files(cfg: IeejDisturbanceConfig, base: Path, source: str | None = None,
+                  key: str = "rro.file") -> IeejDisturbanceConfig:
+    """``cfg`` with a relative ``rro.file`` made relative to ``base`` (the file naming it),
+    and that file checked at once (:func:`rro_values`), so its errors name ``source``, the
+    file that holds ``key``."""
+    if cfg.rro.file is None:
         return cfg
-    rro = cfg.rro.model_copy(update={"file": str((base / cfg.rro.file).resolve())})
-    return cfg.model_copy(update={"rro": rro})
+    if not Path(cfg.rro.file).is_absolute():
+        rro = cfg.rro.model_copy(update={"file": str((base / cfg.rro.file).resolve())})
+        cfg = cfg.model_copy(update={"rro": rro})
+    rro_values(cfg.rro.file, IEEJ_TIMING.sectors, source, key)
+    return cfg
 
 
 def fast_step() -> float:
@@ -223,32 +230,52 @@ def _default_rro() -> tuple[float, ...]:
     return tuple(float(v) for v in text.splitlines() if v.strip() and not v.startswith("#"))
 
 
-def rro_values(file: str | None, sectors: int, source: str | None = None) -> NDArray[np.float64]:
+#: Largest |value| of an RRO file [units of 0.5e-10 m]: 5 um, tens of tracks (the benchmark's
+#: file peaks at 29 units, 1.46 nm).
+MAX_RRO_UNITS = 1.0e5
+#: Largest RRO file read [bytes] (420 numbers take about 8 KiB).
+MAX_RRO_BYTES = 2**20
+
+
+def rro_values(file: str | None, sectors: int, source: str | None = None,
+               key: str = "rro.file") -> NDArray[np.float64]:
     """dRRO of one revolution [m]: ``rro.csv`` (or ``file``) times 0.5e-10.
+
+    ``file`` is read through :func:`hddbench.user_files.read_user_text` (a regular file of at
+    most :data:`MAX_RRO_BYTES`), one number a line (``#`` lines are comments), each finite and
+    at most :data:`MAX_RRO_UNITS` in magnitude (:func:`hddbench.user_files.check_values`).
 
     Raises
     ------
     ConfigError
-        The file is missing, not numbers, or has another number of values than sectors.
+        Naming ``source`` (the file that holds ``key``): the RRO file is missing, not a regular
+        file, too large, not numbers, out of range, or has another number of values than
+        sectors.
     """
     if file is None:
         vals = np.asarray(_default_rro())
         where = "the benchmark's rro.csv"
     else:
-        path = Path(file)
-        try:
-            lines = path.read_text().splitlines()
-            vals = np.asarray([float(v) for v in lines if v.strip() and not v.startswith("#")])
-        except FileNotFoundError:
-            raise ConfigError(f"RRO file '{file}' not found", source, "rro.file") from None
-        except (OSError, ValueError) as exc:
-            raise ConfigError(f"RRO file '{file}' is not one number a line ({exc})", source,
-                              "rro.file") from None
-        where = f"RRO file '{file}'"
+        text = read_user_text(Path(file), MAX_RRO_BYTES, source, key, "RRO file")
+        name = Path(file).name
+        numbers = []
+        for line_no, line in enumerate(text.splitlines(), 1):
+            body = line.strip()
+            if not body or body.startswith("#"):
+                continue
+            try:
+                numbers.append(float(body))
+            except ValueError:
+                raise ConfigError(f"RRO file {name}, line {line_no}: {cut(body, quote=True)} is "
+                                  "not a number (one number a line)", source, key) from None
+        vals = np.asarray(numbers, dtype=np.float64)
+        check_values(vals, MAX_RRO_UNITS, what=f"RRO file {name}", source=source, key=key,
+                     unit="(units of 0.5e-10 m)", axes=("value",))
+        where = f"RRO file {name}"
     if vals.size != sectors:
         raise ConfigError(
             f"{where} has {vals.size} values but the drive has {sectors} sectors (one value per "
-            "sector is needed)", source, "rro.file",
+            "sector is needed)", source, key,
         )
     return vals * RRO_SCALE_M
 
