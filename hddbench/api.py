@@ -50,6 +50,41 @@ TABLE_COLUMNS = (
 _API_SOURCE = "hddbench.evaluate()"
 
 
+def _type_name(value: Any) -> str:
+    return "None" if value is None else type(value).__name__
+
+
+def _path_or_mapping(value: Any, caller: str, argument: str, what: str) -> None:
+    """Refuse (:class:`ConfigError` naming ``caller`` and ``argument``) anything but a path
+    (``str`` or ``os.PathLike``) or a mapping."""
+    if not isinstance(value, (str, Path, dict)):
+        raise ConfigError(f"{what}; got {_type_name(value)}", caller, argument)
+
+
+def _folder_argument(value: Any, caller: str, argument: str = "folder") -> Path:
+    """``value`` as a folder path, or a :class:`ConfigError` naming ``argument``."""
+    if isinstance(value, bool) or not isinstance(value, (str, Path)) or not str(value).strip():
+        raise ConfigError(f"give a folder path (str or pathlib.Path); got "
+                          f"{_type_name(value) if not isinstance(value, str) else repr(value)}",
+                          caller, argument)
+    return Path(value)
+
+
+def _options(caller: str, *, method: Any = None, progress: Any = None,
+             max_memory: Any = None) -> None:
+    """Refuse option arguments of the wrong type, naming them."""
+    if method is not None and not isinstance(method, str):
+        raise ConfigError(f"give a discretisation method name (e.g. 'zoh', 'tustin'); got "
+                          f"{_type_name(method)}", caller, "method")
+    if progress is not None and not callable(progress):
+        raise ConfigError(f"give a callable progress(done, total); got {_type_name(progress)}",
+                          caller, "progress")
+    if max_memory is not None and (isinstance(max_memory, bool)
+                                   or not isinstance(max_memory, (int, str))):
+        raise ConfigError(f"give a size in bytes or text such as '8GiB'; got "
+                          f"{_type_name(max_memory)}", caller, "max_memory")
+
+
 def load_plant_set(name: str) -> PlantSet:
     """A named plant set (``nss-v1``: 10 models x loop gains 1.0, 1.1, 0.9 = 30 cases, ...).
 
@@ -78,6 +113,10 @@ def load_plant_set(name: str) -> PlantSet:
     """
     from .plants import load_plant_set as _load
 
+    if not isinstance(name, str):
+        raise ConfigError(f"give a plant set name (str, e.g. 'nss-v1'); got {_type_name(name)}"
+                          " (a selection mapping is an experiment's plant: key)",
+                          "hddbench.load_plant_set()", "name")
     return _load(name)
 
 
@@ -316,6 +355,7 @@ class Run:
         """
         from .run import write_run
 
+        folder = _folder_argument(folder, "Run.save")
         have = self._output.analysis is not None
         if report and not have:
             raise ConfigError(
@@ -456,20 +496,24 @@ def _experiment_config(
             caller,
         )
     cfg = cfg.with_simulation(revolutions=revolutions, seeds=seeds)
-    spec = _cases_spec(cases)
+    spec = _cases_spec(cases, caller)
     if spec:
         cfg = cfg.with_cases(spec)
     return cfg
 
 
-def _cases_spec(cases: Sequence[int] | str | None) -> str | None:
+def _cases_spec(cases: Sequence[int] | str | None, caller: str = _API_SOURCE) -> str | None:
     if cases is None:
         return None
     if isinstance(cases, str):
         return cases
-    if isinstance(cases, int):
+    if isinstance(cases, int) and not isinstance(cases, bool):
         return str(cases)
-    return ",".join(str(int(c)) for c in cases)
+    if isinstance(cases, (list, tuple)) and all(
+            isinstance(c, int) and not isinstance(c, bool) for c in cases):
+        return ",".join(str(c) for c in cases)
+    raise ConfigError(f"give case indices (a list of int, or text such as '0,3,7-9' or 'm01'); "
+                      f"got {_type_name(cases)}", caller, "cases")
 
 
 def run(
@@ -643,6 +687,7 @@ def evaluate(
     """
     from .config import experiment_from_dict
 
+    _options(_API_SOURCE, method=method, progress=progress, max_memory=max_memory)
     if not isinstance(plant, (str, dict)):
         raise ConfigError(
             "give a plant set name (e.g. 'nss-v1'), a plant YAML path, or a selection "
@@ -690,6 +735,8 @@ def evaluate(
 def _load_config(config: str | Path | dict[str, Any]) -> tuple[dict[str, Any], str, Path]:
     from .config import load_yaml
 
+    _path_or_mapping(config, "hddbench.design()", "controller_config",
+                     "give a controller or experiment YAML path, or a mapping with kind")
     if isinstance(config, dict):
         return dict(config), "controller config", Path.cwd()
     path = Path(config)
@@ -754,6 +801,10 @@ def design_inputs(
 def _plant_set(plant: str | dict[str, Any], source: str) -> PlantSet:
     from .config import PlantSelection, resolve_plant_set, validate
 
+    if not isinstance(plant, (str, dict)):
+        raise ConfigError("give a plant set name (e.g. 'nss-v1') or a selection {'set': ..., "
+                          f"'cases': [...], 'loop_gains': [...]}}; got {_type_name(plant)}",
+                          "hddbench.design()", "plant")
     if isinstance(plant, dict):
         return resolve_plant_set(validate(PlantSelection, plant, source, "plant"), source)
     return resolve_plant_set(plant, source)
@@ -819,6 +870,7 @@ def save_design(
     from .results import atomic_directory
     from .run import write_design
 
+    folder = _folder_argument(folder, "hddbench.save_design()")
     with atomic_directory(Path(folder), force, kind="design") as tmp:
         rec = write_design(tmp, controller, plants)
     return rec

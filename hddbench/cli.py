@@ -16,6 +16,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, Ti
 from rich.table import Table
 
 from .cli_errors import PASS_THROUGH, OneLineErrorGroup, report_error
+from .limits import MAX_SEED, MAX_TUNE_BUDGET, MAX_TUNE_CANDIDATES
 
 app = typer.Typer(
     cls=OneLineErrorGroup,
@@ -589,11 +590,14 @@ def tune(
     constraint: list[str] = typer.Option(
         [], "--constraint", help="METRIC[:worst|mean]>=X or <=X, e.g. gain_margin_db:worst>=3"
     ),
-    budget: int = typer.Option(200, "--budget", min=1, help="predictor evaluations"),
+    budget: int = typer.Option(200, "--budget", min=1, max=MAX_TUNE_BUDGET,
+                               help="predictor evaluations"),
     revolutions: int | None = typer.Option(None, "--revolutions", min=1, help="override"),
     seeds: int | None = typer.Option(None, "--seeds", min=1, help="number of seeds (override)"),
-    seed: int = typer.Option(0, "--seed", min=0, help="optimiser seed (same seed: same search)"),
-    candidates: int = typer.Option(3, "--candidates", min=1, help="best designs simulated"),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED,
+                             help="optimiser seed (same seed: same search)"),
+    candidates: int = typer.Option(3, "--candidates", min=1, max=MAX_TUNE_CANDIDATES,
+                                   help="best designs simulated"),
     out: Path | None = typer.Option(None, "--out", help="folder (default results/<name>-tuned)"),
     force: bool = typer.Option(False, "--force", help="replace an existing folder"),
     report: bool = typer.Option(True, "--report/--no-report", help="the verified run's report"),

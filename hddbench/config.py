@@ -35,6 +35,7 @@ from pydantic import (
 
 from .disturbances import DisturbanceSpec, SourceSettings
 from .errors import ConfigError
+from .limits import MAX_SEED
 from .plants import PlantSet, load_plant_set
 from .registry import unknown_name_message
 from .user_files import cut, read_user_bytes
@@ -75,8 +76,6 @@ def _check_plain_name(value: str) -> str:
 PlainName = Annotated[str, AfterValidator(_check_plain_name)]
 
 
-#: Largest first seed (numpy seeds are unsigned; 32 bits keep them portable).
-MAX_SEED = 2**32 - 1
 #: Largest loop-gain factor and disturbance-source scale a config may ask for.
 MAX_LOOP_GAIN = 100.0
 MAX_SOURCE_SCALE = 1000.0

@@ -36,6 +36,9 @@ __all__ = [
     "MAX_HOLD_SEGMENTS",
     "MAX_CONTROLLER_ORDER",
     "MAX_CELLS",
+    "MAX_SEED",
+    "MAX_TUNE_BUDGET",
+    "MAX_TUNE_CANDIDATES",
     "parse_memory",
     "format_bytes",
     "physical_memory",
@@ -69,6 +72,13 @@ CASE_GROUP_BYTES = 256 * MiB
 BASE_BYTES = 160 * MiB
 #: The blocked engine's block length L and time chunk [periods] (hddbench.simulate defaults).
 _BLOCK, _CHUNK = 24, 4096
+
+#: Largest seed (numpy seeds are unsigned; 32 bits keep them portable): simulation seeds and
+#: the tune optimiser's.
+MAX_SEED = 2**32 - 1
+#: Most predictor evaluations of one ``tune`` search and designs it simulates.
+MAX_TUNE_BUDGET = 100_000
+MAX_TUNE_CANDIDATES = 50
 
 #: Largest stage-2 rate multiple m (Ts/m): every sub-period is a hold segment of the loop.
 MAX_RATE_MULTIPLE = 256

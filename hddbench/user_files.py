@@ -15,12 +15,12 @@ import stat
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from .errors import ConfigError
 
 __all__ = ["read_user_bytes", "read_user_bytes_head", "read_user_text", "cut", "check_values",
-           "file_kind"]
+           "real_array", "file_kind"]
 
 _NONBLOCK = getattr(os, "O_NONBLOCK", 0)
 _CLOEXEC = getattr(os, "O_CLOEXEC", 0)
@@ -193,3 +193,61 @@ def cut(value: object, limit: int = MAX_QUOTED, quote: bool = False) -> str:
     if len(text) <= limit:
         return text
     return f"{text[: limit - 3]}... ({len(text)} characters)"
+
+
+def real_array(value: object, what: str, source: str | None = None,
+               key: str | None = None) -> NDArray[np.float64]:
+    """``value`` (numbers, nested lists, a numpy array) as a float64 array, or a refusal.
+
+    A complex value with a non-zero imaginary part is refused naming ``what`` (a controller's
+    coefficients are real; numpy would drop the imaginary part with only a warning), as are
+    text, None, booleans, objects and ragged nesting.
+
+    Raises
+    ------
+    ConfigError
+        ``{what} is complex ...``, ``{what} is not numeric ...`` or ``... not a rectangular
+        matrix``, naming ``source`` and ``key``.
+    """
+    if isinstance(value, (str, bytes, bool)) or value is None:
+        raise ConfigError(f"{what} is not numeric (got {cut(value, quote=True)})", source, key)
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError):
+        raise ConfigError(f"{what} is not a rectangular matrix (its rows have different "
+                          "lengths)", source, key) from None
+    if arr.dtype.kind == "O":  # ragged, or objects: try element by element for the reason
+        flat = _flatten(value)
+        if any(isinstance(v, complex) and v.imag != 0 for v in flat):
+            raise ConfigError(f"{what} is complex; a controller's coefficients are real",
+                              source, key)
+        if any(isinstance(v, (list, tuple)) for v in flat) or not flat:
+            raise ConfigError(f"{what} is not a rectangular matrix (its rows have different "
+                              "lengths)", source, key)
+        raise ConfigError(f"{what} is not numeric (a matrix of numbers is needed)", source, key)
+    if arr.dtype.kind == "c":
+        if np.any(arr.imag != 0):
+            raise ConfigError(f"{what} is complex; a controller's coefficients are real (give "
+                              "the real part if the imaginary one is round-off)", source, key)
+        arr = arr.real
+    if arr.dtype.kind not in "fiu":
+        raise ConfigError(f"{what} is not numeric (got {cut(arr.dtype.name)} values)", source,
+                          key)
+    return np.asarray(arr, dtype=np.float64)
+
+
+def _flatten(value: object) -> list[object]:
+    out: list[object] = []
+    stack = [value]
+    while stack and len(out) < 100_000:
+        v = stack.pop()
+        if isinstance(v, (list, tuple)):
+            if any(isinstance(x, (list, tuple)) for x in v) and not all(
+                    isinstance(x, (list, tuple)) for x in v):
+                out.append(list(v))  # a mix of rows and numbers: ragged
+            stack.extend(v)
+        elif isinstance(v, np.ndarray):
+            stack.extend(v.tolist() if v.dtype.kind != "O" else list(v.ravel()))
+        else:
+            out.append(v)
+    return out

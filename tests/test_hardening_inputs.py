@@ -223,3 +223,239 @@ def test_rro_files_that_are_not_regular_files_are_refused_without_reading(tmp_pa
     text = _one_line(_ieej(tmp_path, special))
     assert text.startswith(f"error: {tmp_path / 'dist.yaml'}: rro.file: "), text
     assert "not a regular file: refused without reading it" in text
+
+
+# ----------------------------------------------------------------------------------- .mat
+def _mat_experiment(tmp_path: Path, mat: bytes | None = None) -> Path:
+    if mat is not None:
+        (tmp_path / "c.mat").write_bytes(mat)
+    exp = tmp_path / "exp.yaml"
+    exp.write_text("name: m\nplant: {set: nss-v1, cases: [0]}\nsimulation: {revolutions: 20}\n"
+                   "controller: {kind: discrete, stage1: {file: c.mat}}\n")
+    return exp
+
+
+def _saved_mat(tmp_path: Path, content: dict, compress: bool = False) -> bytes:
+    from scipy.io import savemat
+
+    savemat(tmp_path / "src.mat", content, do_compression=compress)
+    data = (tmp_path / "src.mat").read_bytes()
+    (tmp_path / "src.mat").unlink()
+    return data
+
+
+def _mat_header() -> bytes:
+    text = b"MATLAB 5.0 MAT-file, written by a test".ljust(116, b" ")
+    return text + b"\0" * 8 + (0x0100).to_bytes(2, "little") + b"IM"
+
+
+def _zlib_bomb(declared: int, zero_bytes: int) -> bytes:
+    """A .mat file of one compressed element that inflates to ``zero_bytes`` zeros behind a
+    matrix tag declaring ``declared`` bytes; built from one 16 MiB deflate block repeated
+    (full flushes reset the compressor, so each repeat is byte-identical), with the true
+    Adler-32 of the whole inflated stream."""
+    import struct
+    import zlib
+
+    tag = struct.pack("<II", 14, declared)
+    chunk = 16 * 2**20
+    c = zlib.compressobj(9)
+    head = c.compress(tag) + c.flush(zlib.Z_FULL_FLUSH)
+    block = c.compress(b"\0" * chunk) + c.flush(zlib.Z_FULL_FLUSH)
+    tail = c.flush(zlib.Z_FINISH)[:-4]  # the final empty block, without its checksum
+    repeats = zero_bytes // chunk
+    a, b = 1, 0
+    for byte in tag:
+        a = (a + byte) % 65521
+        b = (b + a) % 65521
+    b = (b + repeats * chunk * a) % 65521  # zeros leave a unchanged and add a to b each
+    payload = head + block * repeats + tail + struct.pack(">I", (b << 16) | a)
+    return _mat_header() + struct.pack("<II", 15, len(payload)) + payload
+
+
+def test_the_zlib_bomb_helper_is_a_real_bomb():
+    import zlib
+
+    bomb = _zlib_bomb(100, 32 * 2**20)  # small enough to inflate here in full
+    payload = bomb[136:]
+    assert len(zlib.decompress(payload)) == 8 + 32 * 2**20  # valid stream, true checksum
+
+
+@pytest.mark.parametrize("case", ["declares 1.6 GB", "lies about its size"])
+def test_a_mat_zlib_bomb_is_refused_before_inflating(tmp_path, case):
+    declared = 100 * 16 * 2**20 if case == "declares 1.6 GB" else 200
+    bomb = _zlib_bomb(declared, 100 * 16 * 2**20)  # 1.6 GiB of zeros
+    assert 1.5e6 < len(bomb) < 2.0e6  # a 1.6 MB file
+    exp = _mat_experiment(tmp_path, bomb)
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t0 = time.process_time()
+    text = _one_line(runner.invoke(app, ["simulate", str(exp), "--out", str(tmp_path / "o")]))
+    assert time.process_time() - t0 < 10.0
+    grown_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+    assert grown_kib < 200 * 1024  # never inflated: far below the 1.6 GB it holds
+    assert "c.mat" in text and "zlib bomb" in text, text
+    assert not (tmp_path / "o").exists()
+
+
+BAD_MATS = {
+    "empty": (b"", "the file is empty"),
+    "short header": (b"MATLAB 5.0 MAT-file" + b" " * 40, "less than the 128-byte header"),
+    "text renamed": (b"num = [1 2 3]\n" * 20, "no MAT v5 header"),
+    "zip renamed": (b"PK\x03\x04" + b"\0" * 200, "this is a zip file"),
+    "v7.3": (b"MATLAB 7.3 MAT-file, Platform: GLNXA64" + b" " * 200, "v7.3 (HDF5)"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_MATS))
+def test_mat_files_that_are_not_mat_files_are_refused(tmp_path, case):
+    data, fragment = BAD_MATS[case]
+    text = _one_line(runner.invoke(app, ["simulate", str(_mat_experiment(tmp_path, data)),
+                                         "--out", str(tmp_path / "o")]))
+    assert "c.mat" in text and "stage1.file" in text and fragment in text, text
+
+
+def test_a_corrupt_or_truncated_mat_element_is_refused(tmp_path):
+    good = _saved_mat(tmp_path, {"num": [[1.0, 0.5]], "den": [[1.0, -0.5]]}, compress=True)
+    corrupt = bytearray(good)
+    corrupt[150:160] = b"\xff" * 10  # inside the first compressed element
+    text = _one_line(runner.invoke(app, ["simulate", str(_mat_experiment(tmp_path,
+                                                                       bytes(corrupt))),
+                                         "--out", str(tmp_path / "o")]))
+    assert "compressed element 0" in text and ("corrupt" in text or "truncated" in text), text
+    plain = _saved_mat(tmp_path, {"num": [[1.0, 0.5]], "den": [[1.0, -0.5]]})
+    text = _one_line(runner.invoke(app, ["simulate", str(_mat_experiment(tmp_path, plain[:-20])),
+                                         "--out", str(tmp_path / "o")]))
+    assert "truncated" in text, text
+
+
+def test_complex_mat_coefficients_are_refused_naming_the_variable(tmp_path):
+    data = _saved_mat(tmp_path, {"num": [[1.0 + 2.0j, 0.5]], "den": [[1.0, -0.5]]})
+    text = _one_line(runner.invoke(app, ["simulate", str(_mat_experiment(tmp_path, data)),
+                                         "--out", str(tmp_path / "o")]))
+    assert "variable 'num' is complex" in text and "stage1.file" in text, text
+
+
+def test_a_good_compressed_mat_file_still_loads(tmp_path):
+    from hddbench.controllers.interop import load_mat_system
+
+    data = _saved_mat(tmp_path, {"num": [[1.0, 0.5]], "den": [[1.0, -0.5]]}, compress=True)
+    (tmp_path / "c.mat").write_bytes(data)
+    sys_ = load_mat_system(tmp_path / "c.mat")
+    assert sys_.form == "num/den" and sys_.A.shape == (1, 1)
+
+
+# ------------------------------------------------------------------------------------ API
+def _api_error(call, argument: str, caller: str) -> str:
+    import hddbench
+
+    with pytest.raises(hddbench.ConfigError) as info:
+        call()
+    msg = str(info.value)
+    assert caller in msg and argument in msg, msg
+    return msg
+
+
+PID = ([72 / 1665, -141.95 / 1665, 70 / 1665], [1.0, -1.0, 0.0])
+
+
+@pytest.mark.parametrize("name", ["design(None)", "design([1,2,3])", "design(plant=3)",
+                                  "load_plant_set({...})", "load_plant_set(None)",
+                                  "evaluate(cases=3.5)", "evaluate(max_memory=[])",
+                                  "evaluate(method=3)", "evaluate(progress=3)"])
+def test_api_arguments_of_the_wrong_type_are_config_errors_naming_them(name):
+    import hddbench
+
+    ctrl = str(CONFIGS / "controllers" / "cra-pid-k1.yaml")
+    kw = {"revolutions": 20, "cases": [0], "analyse": False}
+    calls = {
+        "design(None)": (lambda: hddbench.design(None), "controller_config", "design()"),
+        "design([1,2,3])": (lambda: hddbench.design([1, 2, 3]), "controller_config",
+                            "design()"),
+        "design(plant=3)": (lambda: hddbench.design(ctrl, plant=3), "plant", "design()"),
+        "load_plant_set({...})": (lambda: hddbench.load_plant_set({"set": "nss-v1"}), "name",
+                                  "load_plant_set()"),
+        "load_plant_set(None)": (lambda: hddbench.load_plant_set(None), "name",
+                                 "load_plant_set()"),
+        "evaluate(cases=3.5)": (lambda: hddbench.evaluate(PID, **{**kw, "cases": 3.5}), "cases",
+                                "evaluate()"),
+        "evaluate(max_memory=[])": (lambda: hddbench.evaluate(PID, **kw, max_memory=[]),
+                                    "max_memory", "evaluate()"),
+        "evaluate(method=3)": (lambda: hddbench.evaluate(PID, **kw, method=3), "method",
+                               "evaluate()"),
+        "evaluate(progress=3)": (lambda: hddbench.evaluate(PID, **kw, progress=3), "progress",
+                                 "evaluate()"),
+    }
+    call, argument, caller = calls[name]
+    _api_error(call, argument, caller)
+
+
+@pytest.mark.parametrize("folder", [None, 3, ""])
+def test_run_save_with_no_folder_is_a_config_error(tmp_path, folder):
+    import hddbench
+
+    run = hddbench.evaluate(PID, revolutions=20, cases=[0], analyse=False)
+    _api_error(lambda: run.save(folder), "folder", "Run.save")
+
+
+@pytest.mark.parametrize("coefficients", [
+    ([1.0 + 1.0j, 0.5], [1.0, -0.5]),
+    ("numpy", None),
+])
+def test_complex_coefficients_from_the_api_are_refused(coefficients):
+    import warnings
+
+    import numpy as np
+
+    import hddbench
+
+    if coefficients[0] == "numpy":
+        coefficients = (np.array([1.0 + 1.0j, 0.5]), np.array([1.0, -0.5]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no ComplexWarning before the error either
+        with pytest.raises(hddbench.ConfigError, match="num is complex"):
+            hddbench.evaluate(coefficients, revolutions=20, cases=[0], analyse=False)
+
+
+def test_real_coefficients_with_a_zero_imaginary_part_are_accepted():
+    import numpy as np
+
+    from hddbench.user_files import real_array
+
+    assert real_array(np.array([1.0 + 0j, 2.0]), "num").dtype == np.float64
+    with pytest.raises(ConfigError, match="x is not numeric"):
+        real_array(["a", "b"], "x")
+    with pytest.raises(ConfigError, match="not a rectangular matrix"):
+        real_array([[1, 2], [3]], "A")
+
+
+# ----------------------------------------------------------------- perturbations and tune
+@pytest.mark.parametrize("perturb, fragment", [
+    ("fn=1e308", "factor 1e+308 is outside -100..100"),
+    ("vcm_fn=1e300", "factor 1e+300 is outside"),
+    ("loop_gain=0.8:1.2:1000000", "count 1000000 is above 100000 points"),
+    ("fn=-10", "natural frequency <= 0 Hz"),
+    ("mc=4000000,fn=uniform:10%", "4000000 parameter sets"),
+    ("mc=10,fn=uniform:500%", "width must be a finite number of percent in 0..100"),
+])
+def test_perturbation_factors_that_cannot_run_are_refused_before_any_work(tmp_path, perturb,
+                                                                         fragment):
+    shutil.copy(CONFIGS / "controllers" / "nss-demo-pid-notch.yaml", tmp_path / "ctrl.yaml")
+    (tmp_path / "exp.yaml").write_text("name: e\nplant: nss-v1\ncontroller: ctrl.yaml\n")
+    before = _files(tmp_path)
+    text = _one_line(runner.invoke(app, ["sweep", str(tmp_path / "exp.yaml"), "--perturb",
+                                         perturb, "--out", str(tmp_path / "out"),
+                                         "--revolutions", "20"]))
+    assert "--perturb" in text and fragment in text, text
+    assert _files(tmp_path) == before  # no out/, no out.partial/
+
+
+@pytest.mark.parametrize("option", [["--seed", "4294967296"], ["--budget", "1000000000"],
+                                    ["--candidates", "100000"]])
+def test_tune_options_out_of_range_are_usage_errors(tmp_path, option):
+    exp = str(CONFIGS / "experiments" / "cra-k1.yaml")
+    text = _one_line(runner.invoke(app, ["tune", exp, "--vary", "controller.tau=0.001:0.002",
+                                         "--out", str(tmp_path / "t"), *option]))
+    assert option[0] in text and "less than or equal to" in text, text
+    assert not (tmp_path / "t").exists()

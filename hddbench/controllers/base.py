@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigError
 from ..limits import order_problem, rate_problem, segments_problem
+from ..user_files import real_array
 
 __all__ = ["HoldSchedule", "Controller", "tf_to_ss"]
 
@@ -447,8 +448,8 @@ def tf_to_ss(
     ConfigError
         When ``den`` is empty or zero-leading-only, or the transfer function is not proper.
     """
-    num_a = np.trim_zeros(np.atleast_1d(np.asarray(num, float)), "f")
-    den_a = np.trim_zeros(np.atleast_1d(np.asarray(den, float)), "f")
+    num_a = np.trim_zeros(np.atleast_1d(real_array(num, "num")), "f")
+    den_a = np.trim_zeros(np.atleast_1d(real_array(den, "den")), "f")
     if den_a.size == 0:
         raise ConfigError("denominator is zero")
     if num_a.size == 0:

@@ -51,6 +51,7 @@ from pydantic import (
 from ..errors import ConfigError
 from ..limits import order_problem, rate_problem, segments_problem
 from ..plants import PlantSet
+from ..user_files import real_array
 from .base import Controller, HoldSchedule, tf_to_ss
 from .baseline import series_state_space
 from .interop import MatSystem, check_mat_sample_time, load_mat_system
@@ -193,12 +194,8 @@ def _rows(value: Any) -> int:
 
 
 def _array(name: str, value: object) -> np.ndarray:
-    """``value`` as a float array; a ragged matrix (rows of different lengths) is an error."""
-    try:
-        return np.asarray(value, dtype=float)
-    except (ValueError, TypeError):
-        raise ConfigError(f"{name} is not a rectangular matrix (its rows have different "
-                          "lengths)") from None
+    """``value`` as a float array; a ragged matrix, complex or text is an error."""
+    return real_array(value, name)
 
 
 class Stage2(BaseModel):

@@ -21,12 +21,15 @@ Anything else (MIMO, an improper transfer function, a wrong ``dt``, a continuous
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError
+from ..mat_files import load_mat_bytes, read_mat_bytes
+from ..user_files import real_array
 from .base import Controller, tf_to_ss
 from .baseline import benchmark_notch_stage
 
@@ -161,12 +164,12 @@ def _continuous_refused(what: str, sample_time: float) -> ConfigError:
 
 
 def _siso_matrices(A: Any, B: Any, C: Any, D: Any, what: str) -> Matrices:
-    A = np.atleast_2d(np.asarray(A, float))
+    A = np.atleast_2d(real_array(A, f"{what}: A"))
     n = A.shape[0] if A.size else 0
     A = A.reshape(n, n)
-    B = np.asarray(B, float)
-    C = np.asarray(C, float)
-    D = np.atleast_2d(np.asarray(D, float))
+    B = real_array(B, f"{what}: B")
+    C = real_array(C, f"{what}: C")
+    D = np.atleast_2d(real_array(D, f"{what}: D"))
     B = B.reshape(n, -1) if n else B.reshape(0, max(D.shape[1], 1))
     C = C.reshape(-1, n) if n else C.reshape(max(D.shape[0], 1), 0)
     ins, outs = B.shape[1], C.shape[0]
@@ -180,8 +183,8 @@ def _siso_matrices(A: Any, B: Any, C: Any, D: Any, what: str) -> Matrices:
 
 
 def _tf_matrices(num: Any, den: Any, what: str) -> Matrices:
-    num_a = np.asarray(num, float)
-    den_a = np.asarray(den, float)
+    num_a = real_array(num, f"{what}: num")
+    den_a = real_array(den, f"{what}: den")
     if num_a.ndim > 1 or den_a.ndim > 1:
         if num_a.ndim > 1 and num_a.shape[0] > 1:
             raise ConfigError(
@@ -442,8 +445,6 @@ def load_mat_system(path: Any, variables: dict[str, str] | None = None,
     ConfigError
         Unreadable file, missing variables (listing those it holds), MIMO or improper.
     """
-    from scipy.io import loadmat
-
     where = str(path)
     names = {v: v for v in MAT_VARIABLES}
     unknown = sorted(set(variables or {}) - set(MAT_VARIABLES))
@@ -454,29 +455,15 @@ def load_mat_system(path: Any, variables: dict[str, str] | None = None,
             "variables",
         )
     names.update(variables or {})
-    try:
-        data = loadmat(where, squeeze_me=False)
-    except FileNotFoundError:
-        raise ConfigError("file not found", where, key) from None
-    except NotImplementedError:
-        raise ConfigError(
-            "MATLAB v7.3 (HDF5) .mat files are not supported: save with -v7 (MATLAB "
-            "'save f.mat ... -v7', Octave save('-v7', ...))",
-            where,
-            key,
-        ) from None
-    except (OSError, ValueError, TypeError) as exc:
-        raise ConfigError(f"cannot read as a MATLAB .mat file ({exc})", where, key) from None
+    # header, element sizes and array flags checked before anything is inflated or parsed
+    data = load_mat_bytes(read_mat_bytes(Path(where), key), where, key)
     held = sorted(k for k in data if not k.startswith("__"))
 
     def get(role: str) -> NDArray[np.float64] | None:
         name = names[role]
         if name not in data:
             return None
-        try:
-            return np.asarray(data[name], dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(f"variable '{name}' ({role}) is not numeric", where, key) from None
+        return real_array(data[name], f"variable '{name}' ({role})", where, key)
 
     num, den = get("num"), get("den")
     abcd = [get(r) for r in "ABCD"]

@@ -28,7 +28,6 @@ from typing import Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from ..config import (
-    MAX_SEED,
     ControllerSpec,
     DisturbanceConfig,
     OnPlantSet,
@@ -43,6 +42,7 @@ from ..config import (
     validate,
 )
 from ..errors import ConfigError
+from ..limits import MAX_SEED
 from ..plants import PlantSet
 from ..user_files import cut
 

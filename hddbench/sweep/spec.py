@@ -31,6 +31,7 @@ This module only parses and validates the text; :mod:`hddbench.sweep.cases` expa
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -39,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
+from ..user_files import cut
 
 __all__ = [
     "Target",
@@ -60,6 +62,14 @@ QUANTITIES = ("loop_gain", "fn", "zeta", "gain")
 _NAME = re.compile(r"^(loop_gain|fn|zeta|gain)([1-9][0-9]*)?$")
 _ACTUATOR_NAME = re.compile(r"^([a-z][a-z0-9]*)_(fn|zeta|gain)([1-9][0-9]*)?$")
 _SOURCE = "--perturb"
+#: Largest factor on any parameter (loop gain, natural frequency, damping, modal gain): a
+#: hundredfold change is far outside any drive's spread, and the loops stay finite.
+MAX_FACTOR = 100.0
+#: Largest Monte Carlo spread width [%]: wider uniform spreads make factors negative.
+MAX_WIDTH_PCT = 100.0
+#: Most perturbed parameter sets of one sweep (grid points x Monte Carlo samples), each
+#: simulated on every model: beyond it a sweep runs for hours.
+MAX_SWEEP_POINTS = 100_000
 
 
 @dataclass(frozen=True)
@@ -172,8 +182,13 @@ def _number(text: str, what: str, source: str) -> float:
     except ValueError:
         raise _error(f"{what}: '{text}' is not a number (write 0.9 or -10%)", source) from None
     if not np.isfinite(v):
-        raise _error(f"{what}: '{text}' is not finite", source)
-    return 1.0 + v / 100.0 if pct else v
+        raise _error(f"{what}: '{cut(text)}' is not finite", source)
+    factor = 1.0 + v / 100.0 if pct else v
+    if not abs(factor) <= MAX_FACTOR:
+        raise _error(f"{what}: factor {cut(factor)} is outside -{MAX_FACTOR:g}..{MAX_FACTOR:g} "
+                     f"(a factor multiplies the nominal value; {MAX_FACTOR:g} is a hundredfold "
+                     "change)", source)
+    return factor
 
 
 def _grid_values(name: str, value: Any, source: str) -> tuple[float, ...]:
@@ -199,7 +214,10 @@ def _grid_values(name: str, value: Any, source: str) -> tuple[float, ...]:
         except ValueError:
             raise _error(f"{name}={text}: count '{parts[2]}' is not an integer", source) from None
         if n < 1:
-            raise _error(f"{name}={text}: count must be >= 1", source)
+            raise _error(f"{name}={cut(text)}: count must be >= 1", source)
+        if n > MAX_SWEEP_POINTS:
+            raise _error(f"{name}={cut(text)}: count {cut(n)} is above {MAX_SWEEP_POINTS} points",
+                         source)
         if n == 1 and a != b:
             raise _error(f"{name}={text}: one point cannot span {a:g}..{b:g}; count >= 2", source)
         return tuple(float(x) for x in np.linspace(a, b, n))
@@ -221,8 +239,9 @@ def _spread(target: Target, value: Any, source: str) -> Spread:
         w = float(width.strip()[:-1])
     except ValueError:
         raise _error(f"{target.name}={text}: width '{width}' is not a number", source) from None
-    if not np.isfinite(w) or w < 0:
-        raise _error(f"{target.name}={text}: the width must be a finite number >= 0", source)
+    if not np.isfinite(w) or w < 0 or w > MAX_WIDTH_PCT:
+        raise _error(f"{target.name}={cut(text)}: the width must be a finite number of percent "
+                     f"in 0..{MAX_WIDTH_PCT:g}", source)
     return Spread(target, law, w)
 
 
@@ -249,6 +268,11 @@ def _build(
         if ax.target.quantity == "zeta" and any(f < 0 for f in ax.factors):
             raise _error(f"{ax.target.name} factor {min(ax.factors):g} < 0 makes a damping ratio "
                          "negative", source)
+    points = math.prod(len(a.factors) for a in axes) * max(samples or 1, 1)
+    if points > MAX_SWEEP_POINTS:
+        raise _error(f"{points} parameter sets (grid points x Monte Carlo samples) are above the "
+                     f"limit of {MAX_SWEEP_POINTS}, each simulated on every model: sweep a "
+                     "coarser grid or fewer samples", source)
     if sp and samples is None:
         raise _error("Monte Carlo spreads need the number of samples: add mc=N", source)
     if samples is not None and samples < 1:
