@@ -122,7 +122,7 @@ def test_designer_options_that_cannot_be_met_are_refused_up_front(tmp_path, body
 def test_an_overflowing_lifted_loop_is_unstable_not_a_linalg_error():
     import numpy as np
 
-    from hddbench.loop import ClosedLoop
+    from hddbench.core.loop import ClosedLoop
 
     loop = ClosedLoop.__new__(ClosedLoop)
     object.__setattr__(loop, "F", np.array([[np.inf, 0.0], [0.0, 0.5]]))

@@ -48,11 +48,11 @@ from pydantic import (
     model_validator,
 )
 
+from ..core.controller import Controller, HoldSchedule, tf_to_ss
 from ..errors import ConfigError
 from ..limits import order_problem, rate_problem, segments_problem
-from ..plants import PlantSet
+from ..problems.nss_common.plants import PlantSet
 from ..user_files import real_array
-from .base import Controller, HoldSchedule, tf_to_ss
 from .baseline import series_state_space
 from .interop import MatSystem, check_mat_sample_time, load_mat_system
 

@@ -27,10 +27,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.controller import Controller, tf_to_ss
 from ..errors import ConfigError
 from ..mat_files import load_mat_bytes, read_mat_bytes
 from ..user_files import real_array
-from .base import Controller, tf_to_ss
 from .baseline import benchmark_notch_stage
 
 __all__ = [
