@@ -143,7 +143,7 @@ def simulate(
 
         simulate_seek_command(experiment, out=out, revolutions=revolutions, seeds=seeds,
                               cases=cases, force=force, report=report, console=console,
-                              err_console=err_console)
+                              err_console=err_console, max_memory=max_memory)
         return
     from . import api
     from .config import load_experiment
@@ -555,7 +555,8 @@ def sweep(
 
         sweep_seek_command(experiment, perturb, out=out, executor=executor, resume=resume,
                            chunk_size=chunk_size, force=force, plots=plots,
-                           revolutions=revolutions, seeds=seeds, console=console)
+                           revolutions=revolutions, seeds=seeds, console=console,
+                           max_memory=max_memory)
         return
     from .tasks.sweep.command import run_sweep_command
 
@@ -601,6 +602,10 @@ def tune(
     out: Path | None = typer.Option(None, "--out", help="folder (default results/<name>-tuned)"),
     force: bool = typer.Option(False, "--force", help="replace an existing folder"),
     report: bool = typer.Option(True, "--report/--no-report", help="the verified run's report"),
+    max_memory: str | None = typer.Option(
+        None, "--max-memory", help="refuse a search whose verifying runs are estimated above "
+        "this (e.g. 4GiB; default: half the RAM)"
+    ),
 ) -> None:
     """Tune numeric controller keys on the predictor under constraints; verify by simulation."""
     from .tasks.tune.command import run_tune_command
@@ -608,7 +613,7 @@ def tune(
     run_tune_command(experiment, vary, objective, constraint, budget=budget, seed=seed,
                      revolutions=revolutions, seeds=seeds,
                      candidates=candidates, out=out, force=force, report=report,
-                     console=console, err_console=err_console)
+                     console=console, err_console=err_console, max_memory=max_memory)
 
 
 @app.command()

@@ -50,8 +50,9 @@ def report_error(exc: BaseException, console: Console) -> int:
         _line(console, "interrupted;", "nothing was written", style="")
         return 130
     if isinstance(exc, MemoryError):
-        _line(console, "error:", "not enough memory for this run; shorten it (--revolutions, "
-                                 "--seeds, --cases) or use a machine with more memory")
+        _line(console, "error:", "not enough memory for this run; make it smaller (fewer "
+                                 "--cases or --seeds, a shorter run) or use a machine with more "
+                                 "memory")
         return EXIT_USER
     if isinstance(exc, OSError) and exc.errno is not None:
         where = f"{exc.filename}: " if exc.filename else ""

@@ -48,6 +48,8 @@ __all__ = [
     "stream_plan",
     "estimate_run_memory",
     "check_memory",
+    "figures_bytes",
+    "problem_estimate",
     "estimate_sweep_memory",
     "size_problem",
     "order_problem",
@@ -244,9 +246,13 @@ def stream_plan(size: RunSize) -> StreamPlan:
 class MemoryEstimate:
     """Estimated peak memory of a run and its parts [bytes]."""
 
-    size: RunSize
-    plan: StreamPlan
+    size: RunSize | None
+    plan: StreamPlan | None
     parts: dict[str, float]
+    #: What the size is made of and what to change, in a problem's own words (its size knobs);
+    #: empty for a track-following run, which :meth:`describe` words from ``size``.
+    text: str = ""
+    advice: tuple[str, ...] = ()
 
     @property
     def total(self) -> float:
@@ -255,6 +261,8 @@ class MemoryEstimate:
 
     def describe(self) -> str:
         """``30 cases x 2 seeds x 20000 revolutions, loop order 24, ...``."""
+        if self.text or self.size is None:
+            return self.text
         s = self.size
         kept = {"nominal": "PES of the nominal case kept",
                 "first-seed": "PES of every case's first seed kept",
@@ -289,10 +297,24 @@ def estimate_run_memory(size: RunSize) -> MemoryEstimate:
     simulation = Cg * _per_case_group_bytes(size, Sg)
     reduction = 8.0 * Sg * N * 4 + (8.0 * 64 * 16384 * 4 if size.analysis else 0.0)
     parts = {"base": float(BASE_BYTES), "signals": signals, "loops": loops,
-             "disturbances": disturbances, "simulation": simulation, "reduction": reduction}
+             "disturbances": disturbances, "simulation": simulation, "reduction": reduction,
+             "figures": figures_bytes(size.cases, size.seeds)}
     if size.analysis:
         parts["sources"] = 8.0 * Sg * N * (nw + 2) + _per_case_group_bytes(size, Sg)
     return MemoryEstimate(size, plan, parts)
+
+
+def figures_bytes(cases: int, seeds: int) -> float:
+    """The per-seed figures of a run [bytes]: float64 arrays (cases, seeds) of the metrics and
+    moments, and the list of seeds in ``metrics.json`` (a Python int and its JSON text each)."""
+    return 8.0 * cases * seeds * 24 + 100.0 * seeds
+
+
+def problem_estimate(parts: dict[str, float], text: str, advice: tuple[str, ...]
+                     ) -> MemoryEstimate:
+    """A :class:`MemoryEstimate` of another problem: its parts (``base`` added), its size in its
+    own words (``text``) and the knobs that shrink it (``advice``)."""
+    return MemoryEstimate(None, None, {"base": float(BASE_BYTES), **parts}, text, advice)
 
 
 def estimate_sweep_memory(size: RunSize, chunk_size: int, processes: int = 1) -> MemoryEstimate:
@@ -325,7 +347,9 @@ def check_memory(estimate: MemoryEstimate, limit: int, what: str = "this run") -
     if estimate.total <= limit:
         return
     s = estimate.size
-    if what == "this sweep":
+    if estimate.advice or s is None:
+        advice = list(estimate.advice)
+    elif what == "this sweep":
         advice = ["a smaller --perturb grid", "fewer seeds (--seeds)",
                   "revolutions (--revolutions)", "a smaller --chunk-size"]
     else:

@@ -459,3 +459,81 @@ def test_tune_options_out_of_range_are_usage_errors(tmp_path, option):
                                          "--out", str(tmp_path / "t"), *option]))
     assert option[0] in text and "less than or equal to" in text, text
     assert not (tmp_path / "t").exists()
+
+
+# ------------------------------------------------------------------------ memory up front
+def test_max_memory_refuses_a_seek_before_any_work_in_its_own_words(tmp_path, monkeypatch):
+    from hddbench.problems.nss_seek import run as seek_run
+
+    monkeypatch.setattr(seek_run, "seek_inputs", lambda *_a: pytest.fail("work began"))
+    (tmp_path / "exp.yaml").write_text(SEEK)
+    (tmp_path / "t.csv").write_text("u,y\n0.1,1\n-0.1,10\n")
+    text = _one_line(runner.invoke(app, ["simulate", str(tmp_path / "exp.yaml"), "--out",
+                                         str(tmp_path / "out"), "--max-memory", "50MiB"]))
+    assert "this seek needs about" in text and "the limit is 50.0 MiB" in text
+    assert "529 periods of 0.02 s at 10 output points" in text
+    assert "seek.duration_s" in text and "--revolutions" not in text, text
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_seek_with_100000_seeds_is_refused_at_once(tmp_path):
+    body = SEEK.replace("disturbances: none", "disturbances: nss\nsimulation: {seeds: 100000}")
+    t0 = time.process_time()
+    text = _one_line(_seek(tmp_path, body))
+    assert time.process_time() - t0 < 5.0
+    assert "100000 seeks (1 feedforward(s) x 1 distance(s) x 100000 seeds)" in text, text
+
+
+def test_seek_memory_grows_with_its_own_size_knobs():
+    from hddbench.problems.nss_seek.config import load_seek_experiment
+    from hddbench.problems.nss_seek.run import seek_memory
+
+    cfg = load_seek_experiment(CONFIGS / "experiments" / "seek-fsc-openloop.yaml")
+    one = seek_memory(cfg)
+    # 18 cases x 3 feedforwards x 1 distance, 529 periods x 10 points: the grid arrays
+    assert one.parts["simulation"] == 8.0 * 18 * 3 * 529 * (3 * 10 + 4)
+    longer = seek_memory(cfg.__class__(**{**cfg.__dict__, "settings": cfg.settings.model_copy(
+        update={"duration_s": 0.04})}))
+    assert longer.parts["simulation"] == pytest.approx(2 * one.parts["simulation"], rel=0.01)
+
+
+def test_max_memory_refuses_an_ieej_run_before_any_work(tmp_path, monkeypatch):
+    from hddbench.problems.ieej_ds import run as ieej_run
+
+    monkeypatch.setattr(ieej_run, "ieej_loops", lambda *_a: pytest.fail("work began"))
+    shutil.copy(CONFIGS / "controllers" / "ieej-ds-example.yaml", tmp_path / "ctrl.yaml")
+    (tmp_path / "exp.yaml").write_text("name: i\nplant: ieej-ds\ndisturbances: ieej-ds\n"
+                                       "controller: ctrl.yaml\nsimulation: {revolutions: 300}\n")
+    text = _one_line(runner.invoke(app, ["simulate", str(tmp_path / "exp.yaml"), "--out",
+                                         str(tmp_path / "out"), "--max-memory", "50MiB"]))
+    assert "9 cases x 1 seeds x 300 revolutions (2520000 fast steps of Ts/20 each)" in text
+    assert "the limit is 50.0 MiB" in text and not (tmp_path / "out").exists()
+
+
+def test_the_api_refuses_a_billion_seeds_in_words_not_memoryerror():
+    import hddbench
+    from hddbench.limits import MemoryLimitError
+
+    t0 = time.process_time()
+    with pytest.raises(MemoryLimitError, match=r"1000000000 seeds .* the limit is") as info:
+        hddbench.evaluate(PID, seeds=10**9, revolutions=20, cases=[0], analyse=False)
+    assert time.process_time() - t0 < 5.0
+    assert isinstance(info.value, MemoryError) and isinstance(info.value, hddbench.HddbenchError)
+
+
+def test_tune_refuses_verifying_runs_above_max_memory(tmp_path):
+    exp = str(CONFIGS / "experiments" / "cra-k1.yaml")
+    text = _one_line(runner.invoke(app, ["tune", exp, "--vary", "controller.tau=0.001:0.002",
+                                         "--out", str(tmp_path / "t"), "--max-memory", "10MiB"]))
+    assert "each verifying run of this search needs about" in text, text
+    assert not (tmp_path / "t").exists()
+
+
+def test_a_seek_sweep_honours_max_memory(tmp_path):
+    (tmp_path / "exp.yaml").write_text(SEEK)
+    (tmp_path / "t.csv").write_text("u,y\n0.1,1\n-0.1,10\n")
+    text = _one_line(runner.invoke(app, ["sweep", str(tmp_path / "exp.yaml"), "--perturb",
+                                         "loop_gain=0.9:1.1:3", "--out", str(tmp_path / "out"),
+                                         "--max-memory", "20MiB"]))
+    assert "this seek sweep needs about" in text and "--revolutions" not in text, text
+    assert _files(tmp_path) == ["exp.yaml", "t.csv"]

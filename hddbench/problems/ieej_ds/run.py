@@ -25,12 +25,20 @@ from ...core.loop import ClosedLoop, close_loop
 from ...core.metrics import METRICS, summarise
 from ...core.simulate import simulate_loops
 from ...errors import ConfigError
+from ...limits import (
+    MemoryEstimate,
+    check_memory,
+    figures_bytes,
+    problem_estimate,
+    resolve_memory_limit,
+)
 from ...results import now_iso
 from .disturbances import IeejDisturbanceConfig, IeejDisturbances, generate
 from .evaluation import IEEJ_FIGURES, Window, evaluation_window, figures
 from .plants import FAST_STEPS
 
-__all__ = ["ieej_loops", "ieej_inputs", "run_ieej", "run_problem", "IEEJ_BLOCK"]
+__all__ = ["ieej_loops", "ieej_inputs", "ieej_memory", "run_ieej", "run_problem",
+           "IEEJ_BLOCK"]
 
 #: Block length of the blocked engine [periods]: with 42 inputs and 20-point output groups per
 #: period the block-Toeplitz products grow with L, so a shorter block than the NSS default (24)
@@ -77,6 +85,34 @@ def ieej_inputs(cfg: RunConfig) -> tuple[IeejDisturbances, Window]:
     return dist, win
 
 
+def ieej_memory(cfg: RunConfig, *, analyse: bool, keep_control: bool) -> MemoryEstimate:
+    """Peak memory of an IEEJ run [bytes], from its size before any work.
+
+    Everything lives on the fast grid (``FAST_STEPS`` steps a Ts, ``revolutions x 420 x 20``
+    steps): the disturbance draws ``df``, ``dp`` and the loop inputs (about 4 values a fast
+    step and seed), the PES (and with ``analyse`` the head position, with ``keep_control``
+    two actuators' inputs) of every case and seed, the engine's working arrays (about three
+    values a fast step, case and seed), and with ``analyse`` the spectra and report (64 MiB).
+    Measured: 60 revolutions, 9 cases, 1 seed take 256 MB (estimate 322 MB) without the
+    analysis and 428 MB (423 MB) with it.
+    """
+    sim = cfg.simulation
+    fast = sim.revolutions * cfg.plants.timing.sectors * FAST_STEPS
+    C, S = len(cfg.plants), sim.seeds
+    kept = 1 + (1 if analyse else 0) + (2 if keep_control else 0)
+    parts = {
+        "disturbances": 8.0 * S * fast * 4.2,
+        "signals": 8.0 * C * S * fast * kept,
+        "simulation": 8.0 * C * S * fast * 3,
+        "analysis": 64.0 * 2**20 if analyse else 0.0,
+        "figures": figures_bytes(C, S),
+    }
+    text = (f"{C} cases x {S} seeds x {sim.revolutions} revolutions ({fast} fast steps of "
+            f"Ts/{FAST_STEPS} each){', the loop analysis' if analyse else ''}")
+    return problem_estimate(parts, text, ("fewer cases (--cases)", "seeds (--seeds)",
+                                          "revolutions (--revolutions)", "--no-report"))
+
+
 def run_ieej(
     cfg: RunConfig,
     *,
@@ -84,14 +120,18 @@ def run_ieej(
     progress: Callable[[int, int], None] | None = None,
     keep_control: bool = True,
     analyse: bool = True,
+    max_memory: int | str | None = None,
 ) -> Any:
     """Design (unless given), simulate the 9 cases in one batch, evaluate; a ``RunOutput``.
 
     With ``analyse`` the head position and PZT stroke are kept for the spectra, and the loop
     analysis (margins of the sum loop, each path's open loop, S) is added (:mod:`.analysis`).
+    The run's memory (:func:`ieej_memory`) is refused past ``max_memory`` before any work.
     """
     from ..nss_tf.run import RunOutput, case_info, design_controller
 
+    check_memory(ieej_memory(cfg, analyse=analyse, keep_control=keep_control),
+                 resolve_memory_limit(max_memory))
     started = now_iso()
     t0 = time.perf_counter()
     plants = cfg.plants

@@ -53,7 +53,7 @@ def print_seek_table(metrics: dict[str, Any], title: str, console: Any, err_cons
 
 def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: int | None,
                           seeds: int | None, cases: str | None, force: bool, report: bool,
-                          console: Any, err_console: Any) -> None:
+                          console: Any, err_console: Any, max_memory: str | None = None) -> None:
     """The body of ``hddbench simulate`` for a seek experiment."""
     from ...output_folders import default_folder, reserve
     from .config import load_seek_experiment
@@ -67,7 +67,7 @@ def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: in
         cfg = cfg.with_cases(cases)
     out_dir = out or default_folder(cfg.name, source=cfg.source, key="name")
     with reserve(out_dir, force):  # before computing: a second run to out_dir stops at once
-        output = run_seek(cfg)
+        output = run_seek(cfg, max_memory=max_memory)
         write_seek_run(output, out_dir, force=force, report=report)
     print_seek_table(output.metrics, f"{cfg.name} (seek, {len(cfg.plants)} cases, "
                      f"{output.elapsed_s:.2f} s)", console, err_console)
@@ -76,7 +76,8 @@ def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: in
 
 def sweep_seek_command(experiment: Path, perturb: str, *, out: Path | None, executor: str,
                        resume: bool, chunk_size: int, force: bool, plots: bool,
-                       revolutions: int | None, seeds: int | None, console: Any) -> None:
+                       revolutions: int | None, seeds: int | None, console: Any,
+                       max_memory: str | None = None) -> None:
     """The body of ``hddbench sweep`` for a seek experiment (in process, no chunk store)."""
     from .config import load_seek_experiment
     from .sweep import run_seek_sweep
@@ -94,7 +95,7 @@ def sweep_seek_command(experiment: Path, perturb: str, *, out: Path | None, exec
     cfg = load_seek_experiment(experiment)
     out_dir = out or default_folder(cfg.name, suffix="-sweep", source=cfg.source, key="name")
     summary = run_seek_sweep(cfg, perturb, out_dir, chunk_size=chunk_size, force=force,
-                             plots=plots)
+                             plots=plots, max_memory=max_memory)
     t = _worst_table(f"seek sweep: {summary['cases']} cases, {summary['elapsed_s']:.2f} s",
                      "worst case (seek time)")
     for lab, e in summary["by_input"].items():

@@ -24,6 +24,7 @@ from ...core.controller import Controller
 from ...core.loop import ClosedLoop, close_loop
 from ...core.metrics import METRICS
 from ...errors import ConfigError
+from ...limits import MemoryEstimate, check_memory, problem_estimate, resolve_memory_limit
 from ...results import atomic_directory, now_iso, provenance, write_json
 from ..nss_common.disturbances import DisturbanceSequences, generate, load_replay
 from ..nss_tf.run import case_info, design_controller, design_record
@@ -100,13 +101,56 @@ def _disturbances(cfg: SeekConfig, periods: int, inputs: list[SeekInput]
     return {s: generate(spec, timing, periods, [s]) for s in seeds}
 
 
+def seek_input_count(cfg: SeekConfig) -> int:
+    """Seeks simulated per case: feedforwards x distances (x seeds with disturbances)."""
+    seeded = cfg.disturbances is not None and _any_source(cfg) or cfg.replay_path is not None
+    return (len(cfg.feedforwards) * len(cfg.settings.distances_track)
+            * (cfg.simulation.seeds if seeded else 1))
+
+
+def seek_memory(cfg: SeekConfig, cases: int | None = None, rows: int = 0) -> MemoryEstimate:
+    """Peak memory of a seek [bytes], from its config before any work.
+
+    ``S`` seeks per case (:func:`seek_input_count`), ``P`` periods of ``seek.duration_s`` and
+    ``g = seek.output_points`` grid points a period: the loop inputs (S x P x 4), the head
+    position, controller output and their grid copies of every case (about ``3 g + 4`` values
+    a case, seek and period, hddbench.problems.nss_seek.simulate), the zero-padded FFT of the
+    residual (``seek.fft_points`` complex values a case and seek); ``cases`` defaults to the
+    plant set's, and ``rows`` per-case records of a sweep take 1.5 KiB each.
+    """
+    s = cfg.settings
+    _, _, P = seek_grid(cfg.plants.timing.sample_time, s.duration_s, s.output_points)
+    C = len(cfg.plants) if cases is None else cases
+    S = seek_input_count(cfg)
+    g = s.output_points
+    parts = {
+        "inputs": 8.0 * S * P * (4 + cfg.plants.timing.torque_per_sample),
+        "simulation": 8.0 * C * S * P * (3 * g + 4),
+        "evaluation": 16.0 * C * S * s.fft_points,
+        "records": 1536.0 * (rows or C * S),
+    }
+    seeds = f" x {S // (len(cfg.feedforwards) * len(s.distances_track))} seeds" \
+        if S > len(cfg.feedforwards) * len(s.distances_track) else ""
+    text = (f"{C} cases x {S} seeks ({len(cfg.feedforwards)} feedforward(s) x "
+            f"{len(s.distances_track)} distance(s){seeds}) x {P} periods of {s.duration_s:g} s "
+            f"at {g} output points")
+    return problem_estimate(parts, text, ("fewer cases (--cases)", "seeds (--seeds)",
+                                          "fewer seek.distances_track or feedforwards",
+                                          "a shorter seek.duration_s", "fewer seek.output_points"))
+
+
 def run_seek(
     cfg: SeekConfig,
     *,
     controller: Controller | None = None,
     progress: Callable[[int, int], None] | None = None,
+    max_memory: int | str | None = None,
 ) -> SeekOutput:
-    """Design the feedforward (and feedback, unless given), simulate every case, evaluate."""
+    """Design the feedforward (and feedback, unless given), simulate every case, evaluate.
+
+    The seek's memory (:func:`seek_memory`) is refused past ``max_memory`` before any work.
+    """
+    check_memory(seek_memory(cfg), resolve_memory_limit(max_memory), "this seek")
     started = now_iso()
     t0 = time.perf_counter()
     plants = cfg.plants

@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 
 from ...errors import ConfigError
+from ...limits import check_memory, resolve_memory_limit
 from ...output_folders import reserve
 from ...results import atomic_directory, now_iso, provenance, write_json
 from ..nss_common.plants import PlantSet
@@ -34,7 +35,8 @@ __all__ = ["run_seek_sweep"]
 
 
 def run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, *, chunk_size: int = 32,
-                   force: bool = False, plots: bool = True) -> dict[str, Any]:
+                   force: bool = False, plots: bool = True,
+                   max_memory: int | str | None = None) -> dict[str, Any]:
     """Run the seek of ``cfg`` on every perturbed plant of ``perturb``; write ``out_dir``.
 
     Returns
@@ -53,22 +55,27 @@ def run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, *, chunk_size: 
     started = now_iso()
     out_dir = Path(out_dir)
     with reserve(out_dir, force):  # before computing: a second sweep to out_dir stops at once
-        return _run_seek_sweep(cfg, perturb, out_dir, chunk_size, force, plots, t0, started)
+        return _run_seek_sweep(cfg, perturb, out_dir, chunk_size, force, plots, t0, started,
+                               max_memory)
 
 
 def _run_seek_sweep(cfg: SeekConfig, perturb: str, out_dir: Path, chunk_size: int, force: bool,
-                    plots: bool, t0: float, started: str) -> dict[str, Any]:
+                    plots: bool, t0: float, started: str,
+                    max_memory: int | str | None = None) -> dict[str, Any]:
     from ...config import config_hash
     from ...perturbation import load_perturbation
     from ...tasks.sweep.cases import expand_cases
     from ..nss_tf.run import case_info, design_controller
     from .feedforward import feedforward_records
-    from .run import seek_inputs
+    from .run import seek_input_count, seek_inputs, seek_memory
 
     if chunk_size < 1:
         raise ConfigError(f"--chunk-size {chunk_size}: must be >= 1", "--chunk-size")
     spec = load_perturbation(perturb)
     cases = expand_cases(spec, cfg.plants)
+    check_memory(seek_memory(cfg, min(chunk_size, len(cases)),
+                             rows=len(cases) * seek_input_count(cfg)),
+                 resolve_memory_limit(max_memory), "this seek sweep")
     ctrl = design_controller(cfg.feedback, cfg.plants) if cfg.feedback is not None else None
     ffs, inputs = seek_inputs(cfg)
     if any(si.seed is not None for si in inputs):

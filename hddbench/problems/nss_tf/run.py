@@ -219,7 +219,7 @@ def run_experiment(
         raise ConfigError(f"unknown signals '{keep}' (allowed: {', '.join(KEEP_SIGNALS)})",
                           "--signals")
     if cfg.plants.problem != "nss":
-        return _run_problem(cfg, controller, progress, keep_control, analyse)
+        return _run_problem(cfg, controller, progress, keep_control, analyse, max_memory)
     started = now_iso()
     t0 = time.perf_counter()
     plants = cfg.plants
@@ -244,6 +244,7 @@ def run_experiment(
     size = run_size(cfg, loops=loops, controller=ctrl, **sizing)  # type: ignore[arg-type]
     estimate = estimate_run_memory(size)
     check_memory(estimate, limit)
+    assert estimate.plan is not None
     nominal = nominal_index(plants)
     ev = evaluate_stream(
         loops,
@@ -287,6 +288,7 @@ def _run_problem(
     progress: Callable[[int, int], None] | None,
     keep_control: bool,
     analyse: bool,
+    max_memory: int | str | None = None,
 ) -> RunOutput:
     """:func:`run_experiment` for a plant set of another problem (hddbench.problems)."""
     import importlib
@@ -295,7 +297,8 @@ def _run_problem(
 
     mod = importlib.import_module(PROBLEMS[cfg.plants.problem] + ".run")
     out: RunOutput = mod.run_problem(
-        cfg, controller=controller, progress=progress, keep_control=keep_control, analyse=analyse
+        cfg, controller=controller, progress=progress, keep_control=keep_control, analyse=analyse,
+        max_memory=max_memory,
     )
     return out
 

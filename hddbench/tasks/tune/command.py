@@ -34,14 +34,23 @@ def run_tune_command(
     report: bool,
     console: Console,
     err_console: Console,
+    max_memory: str | None = None,
 ) -> None:
-    """The body of ``hddbench tune`` (errors propagate to the CLI's ``user_errors``)."""
+    """The body of ``hddbench tune`` (errors propagate to the CLI's ``user_errors``).
+
+    The verifying simulation's memory (a run with its analysis) is refused past
+    ``max_memory`` before the search starts.
+    """
     from ...config import load_experiment
+    from ...limits import check_memory, estimate_run_memory, resolve_memory_limit
     from ...output_folders import default_folder, reserve
     from ...problems.nss_tf.predict import check_predictable
+    from ...problems.nss_tf.run import run_size
 
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
     check_predictable(cfg, "tune")
+    check_memory(estimate_run_memory(run_size(cfg, analyse=True)),
+                 resolve_memory_limit(max_memory), "each verifying run of this search")
     if not vary:
         raise ConfigError("give at least one --vary KEY=LO:HI", "--vary")
     data = controller_data(cfg)
