@@ -24,7 +24,7 @@ from numpy.lib import format as npy_format
 from numpy.typing import NDArray
 
 from .errors import ConfigError, SimulationError
-from .user_files import check_values, read_user_bytes_head
+from .user_files import check_values, read_user_bytes_head, regular_file_problem
 
 __all__ = ["ArrayHeader", "read_headers", "read_arrays", "read_table_arrays", "check_stored_npz",
            "MAX_ABS_VALUE", "MAX_REPLAY_BYTES"]
@@ -174,10 +174,12 @@ def read_table_arrays(path: Path, source: str, key: str) -> dict[str, NDArray[np
                           key) from None
 
 
-def check_stored_npz(path: Path) -> None:
-    """Refuse a run's stored ``.npz`` that is corrupt, truncated or holds Python objects.
+def check_stored_npz(path: Path, ndims: Mapping[str, int] | None = None) -> None:
+    """Refuse a run's stored ``.npz`` that is corrupt, truncated, holds Python objects, or
+    lacks an array of ``ndims`` (name -> number of dimensions its reader indexes).
 
-    Every member's checksum (CRC) and ``.npy`` header are read; nothing is loaded.
+    The path must be a regular file (a FIFO or device is refused from its status); every
+    member's checksum (CRC) and ``.npy`` header are read; nothing is loaded.
 
     Raises
     ------
@@ -188,8 +190,19 @@ def check_stored_npz(path: Path) -> None:
 
     path = Path(path)
     redo = "re-run `hddbench simulate` to write it again"
+    problem = regular_file_problem(path)
+    if problem is not None and problem != "file not found":
+        raise ResultsError(f"{path}: {problem}; refused without reading it; {redo}")
     try:
         with zipfile.ZipFile(path) as zf:
+            members = {i.filename[:-4] for i in zf.infolist() if i.filename.endswith(".npy")}
+            for name, ndim in (ndims or {}).items():
+                if name not in members:
+                    raise ResultsError(f"{path}: array '{name}' is missing; {redo}")
+                h = _header(zf, name)
+                if len(h.shape) != ndim:
+                    raise ResultsError(f"{path}: array '{name}' has shape {h.shape} "
+                                       f"({len(h.shape)}-D); hddbench writes it {ndim}-D; {redo}")
             damaged = zf.testzip()
             if damaged is not None:
                 raise ResultsError(f"{path}: {damaged} is damaged (checksum mismatch); {redo}")

@@ -20,6 +20,7 @@ from typing import Any
 
 from .errors import ResultsError
 from .output_folders import staged_folder
+from .user_files import regular_file_problem
 
 __all__ = [
     "API_VERSION",
@@ -28,6 +29,9 @@ __all__ = [
     "write_json",
     "read_json",
     "read_run",
+    "read_metrics",
+    "read_record",
+    "check_metrics",
     "REQUIRED_RUN_FILES",
 ]
 
@@ -41,8 +45,25 @@ def write_json(path: Path, data: Any) -> None:
     path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
+#: Largest JSON file of a results folder read [bytes] (a 54-case metrics.json is ~200 KiB).
+MAX_RESULT_JSON_BYTES = 256 * 2**20
+_REDO = "re-run the experiment to write it again"
+
+
 def read_json(path: Path) -> Any:
-    """Load a JSON file, naming the file on failure."""
+    """Load a JSON file, naming the file on failure.
+
+    Only a regular file of at most :data:`MAX_RESULT_JSON_BYTES` is read (a FIFO or device
+    put in its place is refused from its status, without reading).
+    """
+    problem = regular_file_problem(Path(path))
+    if problem == "file not found":
+        raise ResultsError(f"{path}: file not found")
+    if problem is not None:
+        raise ResultsError(f"{path}: {problem}; refused without reading it")
+    if os.path.getsize(path) > MAX_RESULT_JSON_BYTES:
+        raise ResultsError(f"{path}: larger than {MAX_RESULT_JSON_BYTES // 2**20} MiB: not a "
+                           "results file hddbench wrote")
     try:
         return json.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -135,6 +156,62 @@ def provenance(config_hash: str, resolved: dict[str, Any], started: str, **extra
         "finished": now_iso(),
         **extra,
     }
+
+
+def _kind(value: Any) -> str:
+    return {dict: "a mapping", list: "a list", str: "text", type(None): "null", bool: "true/false",
+            int: "a number", float: "a number"}.get(type(value), type(value).__name__)
+
+
+def check_metrics(data: Any, path: Path) -> dict[str, Any]:
+    """``data`` if it has the shape every problem's ``metrics.json`` has, else a refusal.
+
+    The shape: a mapping; ``cases`` a list of mappings, each with a text ``label``;
+    ``summary`` a mapping whose ``mean`` and ``worst`` are mappings; ``by_input`` (a seek's),
+    when present, a mapping of mappings.
+
+    Raises
+    ------
+    ResultsError
+        ``{path}: cases is null, not a list of case records; ...``: one line naming the file
+        and the key.
+    """
+    def bad(what: str) -> ResultsError:
+        return ResultsError(f"{path}: {what}; the folder is damaged: {_REDO}")
+
+    if not isinstance(data, dict):
+        raise bad(f"holds {_kind(data)}, not a metrics record (a mapping with cases and summary)")
+    cases = data.get("cases")
+    if not isinstance(cases, list):
+        raise bad(f"cases is {_kind(cases)}, not a list of case records")
+    for i, case in enumerate(cases):
+        if not isinstance(case, dict) or not isinstance(case.get("label"), str):
+            raise bad(f"cases.{i} is {_kind(case)}, not a case record with a label")
+    summary = data.get("summary")
+    if not isinstance(summary, dict):
+        raise bad(f"summary is {_kind(summary)}, not a mapping")
+    for scope in ("mean", "worst"):
+        if not isinstance(summary.get(scope), dict):
+            raise bad(f"summary.{scope} is {_kind(summary.get(scope))}, not a mapping of figures")
+    by_input = data.get("by_input", {})
+    if not isinstance(by_input, dict) or not all(isinstance(v, dict) for v in by_input.values()):
+        raise bad("by_input is not a mapping of per-input records")
+    return data
+
+
+def read_metrics(folder: Path) -> dict[str, Any]:
+    """``metrics.json`` of a run folder, its shape checked (:func:`check_metrics`)."""
+    path = Path(folder) / "metrics.json"
+    return check_metrics(read_json(path), path)
+
+
+def read_record(path: Path) -> dict[str, Any]:
+    """A JSON file of a results folder that must hold a mapping (``design.json``)."""
+    data = read_json(path)
+    if not isinstance(data, dict):
+        raise ResultsError(f"{path}: holds {_kind(data)}, not a record (a mapping); the folder is "
+                           f"damaged: {_REDO}")
+    return data
 
 
 def read_run(run_dir: Path, required: tuple[str, ...] = REQUIRED_RUN_FILES) -> dict[str, Any]:

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import ConfigError
 
 __all__ = ["read_user_bytes", "read_user_bytes_head", "read_user_text", "cut", "check_values",
-           "real_array", "file_kind"]
+           "real_array", "file_kind", "regular_file_problem"]
 
 _NONBLOCK = getattr(os, "O_NONBLOCK", 0)
 _CLOEXEC = getattr(os, "O_CLOEXEC", 0)
@@ -37,6 +37,22 @@ def file_kind(mode: int) -> str:
     if stat.S_ISSOCK(mode):
         return "a socket"
     return "not a regular file"
+
+
+def regular_file_problem(path: Path) -> str | None:
+    """Why ``path`` (links followed) is not a regular file to read, or None when it is one.
+
+    Reads only the file's status (``stat`` never blocks on a FIFO).
+    """
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return "file not found"
+    except OSError as exc:
+        return f"cannot read ({exc.strerror or exc})"
+    if not stat.S_ISREG(st.st_mode):
+        return f"is {file_kind(st.st_mode)}, not a regular file"
+    return None
 
 
 def _size_words(n: int) -> str:

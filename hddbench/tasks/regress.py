@@ -46,7 +46,7 @@ from ..core.metrics import METRICS
 from ..errors import EXIT_INTERNAL, ConfigError, HddbenchError, ResultsError, save_traceback
 from ..output_folders import name_problem, write_file
 from ..registry import unknown_name_message
-from ..results import API_VERSION, now_iso, read_json, read_run
+from ..results import API_VERSION, now_iso, read_json, read_metrics, read_run
 
 __all__ = [
     "BASELINE_FORMAT",
@@ -180,7 +180,7 @@ def snapshot(run_dir: Path) -> dict[str, Any]:
     """
     run_dir = Path(run_dir)
     run = read_run(run_dir)
-    metrics = read_json(run_dir / "metrics.json")
+    metrics = read_metrics(run_dir)
     try:
         record = _snapshot(run_dir, run, metrics)
     except (KeyError, TypeError, AttributeError, ValueError) as exc:

@@ -251,16 +251,18 @@ def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
 
     from ...core import plots
     from ...core.metrics import METRICS
-    from ...results import atomic_directory, read_json, read_run
-    from ..nss_tf.report import read_config_yaml, write_compare_csv
+    from ...output_folders import check_not_an_input
+    from ...results import atomic_directory, read_metrics, read_record, read_run
+    from ..nss_tf.report import check_stored_arrays, read_config_yaml, write_compare_csv
 
     runs = []
     for d in run_dirs:
         d = Path(d)
         run = read_run(d, ("run.json", "config.yaml", "metrics.json", "design.json",
                            "analysis.npz", "analysis.json"))
+        check_stored_arrays(d)  # pes.npz and analysis.npz checked before IeejAnalysis reads
         config = read_config_yaml(d)
-        runs.append((d, run, config, read_json(d / "metrics.json"), read_json(d / "design.json"),
+        runs.append((d, run, config, read_metrics(d), read_record(d / "design.json"),
                      IeejAnalysis.read(d)))
     folders = [r[0].name for r in runs]
     names = [n if folders.count(n) == 1 else f"{n} ({i + 1})" for i, n in enumerate(folders)]
@@ -275,6 +277,7 @@ def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
                      f"{s.get('stable_cases')}/{len(metrics['cases'])}"]
                     + [s[agg].get(m) for m, agg in _COMPARE]
                     + [nomc.get(m) for m in _COMPARE_NOMINAL])
+    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])  # the inputs read first
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
         write_compare_csv(tmp / "compare.csv", head, rows)
         first = runs[0][5]

@@ -8,6 +8,7 @@ vibration spectra, 0-20 kHz).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -15,8 +16,9 @@ import numpy as np
 
 from ...cells import cell
 from ...errors import ResultsError
+from ...npz_files import check_stored_npz
 from ...output_folders import check_not_an_input
-from ...results import atomic_directory, read_json, read_run
+from ...results import atomic_directory, read_json, read_metrics, read_record, read_run
 from .evaluate import SEEK_METRICS
 
 __all__ = ["SEEK_REPORT_FILES", "SEEK_RUN_INPUTS", "is_seek_run", "write_seek_report",
@@ -30,15 +32,25 @@ _TITLES = {"seek_time_ms": "seek time [ms]", "overshoot_track": "overshoot [trac
            "control_rate_peak_a": "max |Δu| [A]"}
 
 
+#: Arrays of ``seek.npz`` the report indexes, and their dimensions.
+SEEK_ARRAYS = {"position": 3, "position_error": 3, "control": 3, "reference": 2,
+               "feedforward": 2, "distances": 1, "labels": 1, "input_labels": 1,
+               "sample_time": 0, "grid_step": 0, "stable": 1, "simulated": 1, "loop_gains": 1,
+               "seek_index": 2, "settled": 2, "spectrum": 3, "frequency_hz": 1}
+
+
 def is_seek_run(run_dir: Path) -> bool:
-    """True when ``run_dir/metrics.json`` is a seek run's (``task: seek``)."""
+    """True when ``run_dir/metrics.json`` is a seek run's (``task: seek``).
+
+    Raises
+    ------
+    ResultsError
+        ``metrics.json`` is there but damaged (naming it: not "a run without its analysis").
+    """
     path = Path(run_dir) / "metrics.json"
-    if not path.is_file():
+    if not os.path.lexists(path):
         return False
-    try:
-        return read_json(path).get("task") == "seek"
-    except ResultsError:
-        return False
+    return read_metrics(Path(run_dir)).get("task") == "seek"
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
@@ -159,8 +171,9 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
     folder = Path(folder)
     run = run_info if run_info is not None else read_json(folder / "run.json")
     cfg = read_config_yaml(folder)
-    metrics = read_json(folder / "metrics.json")
-    design = read_json(folder / "design.json")
+    metrics = read_metrics(folder)
+    design = read_record(folder / "design.json")
+    check_stored_npz(folder / "seek.npz", SEEK_ARRAYS)  # checked like pes.npz, then read
     try:
         with np.load(folder / "seek.npz") as z:
             data = {k: z[k] for k in z.files}
@@ -204,32 +217,40 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
 
 def rebuild_seek_report(run_dir: Path) -> Path:
     """Rebuild a complete seek run's report from its stored files, atomically."""
-    from ..nss_tf.report import _stage_copy
+    from ..nss_tf.report import _stage_copy, read_config_yaml
 
     run_dir = Path(run_dir)
     read_run(run_dir, SEEK_RUN_INPUTS)
+    read_metrics(run_dir)  # errors name the user's folder, not the staged copy
+    read_record(run_dir / "design.json")
+    read_config_yaml(run_dir)
+    check_stored_npz(run_dir / "seek.npz", SEEK_ARRAYS)
     # a staged copy of every stored file: a complete run folder may predate the output marker
     with atomic_directory(run_dir, force=True, require_marker=False) as tmp:
         _stage_copy(run_dir, tmp)
         for name in SEEK_REPORT_FILES:
             (tmp / name).unlink(missing_ok=True)
-        write_seek_report(tmp)
+        try:
+            write_seek_report(tmp)
+        except ResultsError as exc:
+            raise ResultsError(str(exc).replace(str(tmp), str(run_dir))) from None
     return run_dir / "report.md"
 
 
 def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Path:
     """``compare.md``, ``compare.csv`` and ``compare_seek.png`` for several seek runs."""
-    from ..nss_tf.report import write_compare_csv
+    from ..nss_tf.report import read_config_yaml, write_compare_csv
     from .plots import plot_compare_seek
 
-    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])
     runs = []
     for d in run_dirs:
         run = read_run(Path(d), SEEK_RUN_INPUTS)
         if not is_seek_run(Path(d)):
             raise ResultsError(f"{d} is a track-following run: compare seek runs with seek runs")
-        runs.append((Path(d), run, read_json(Path(d) / "metrics.json"),
-                     read_json(Path(d) / "design.json")))
+        read_config_yaml(Path(d))  # every stored file checked, used or not
+        check_stored_npz(Path(d) / "seek.npz", SEEK_ARRAYS)
+        runs.append((Path(d), run, read_metrics(Path(d)),
+                     read_record(Path(d) / "design.json")))
     names = [p.name for p, *_ in runs]
     names = [n if names.count(n) == 1 else f"{n} ({i + 1})" for i, n in enumerate(names)]
     head = ["run", "feedback", "config hash", "seek input", "settled",
@@ -245,6 +266,7 @@ def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
             v = s["worst"]["seek_time_ms"]
             worst_st.append(np.nan if v is None else v)
         bars.append((name, list(metrics["by_input"]), np.array(worst_st)))
+    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])  # the inputs read first
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
         write_compare_csv(tmp / "compare.csv", head, rows)
         plot_compare_seek(tmp / "compare_seek.png", bars)

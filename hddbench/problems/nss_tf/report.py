@@ -30,7 +30,14 @@ from ...core.analysis import RunAnalysis
 from ...core.metrics import METRICS, PERCENT_PER_TRACK
 from ...errors import ConfigError, ResultsError
 from ...output_folders import check_not_an_input
-from ...results import REQUIRED_RUN_FILES, atomic_directory, read_json, read_run
+from ...results import (
+    REQUIRED_RUN_FILES,
+    atomic_directory,
+    read_json,
+    read_metrics,
+    read_record,
+    read_run,
+)
 
 __all__ = [
     "REPORT_FILES",
@@ -141,8 +148,8 @@ def load_run_data(folder: Path, run_info: dict[str, Any] | None = None) -> RunDa
     folder = Path(folder)
     run = run_info if run_info is not None else read_json(folder / "run.json")
     config = read_config_yaml(folder)
-    return RunData(folder, run, config, read_json(folder / "metrics.json"),
-                   read_json(folder / "design.json"), RunAnalysis.read(folder))
+    return RunData(folder, run, config, read_metrics(folder),
+                   read_record(folder / "design.json"), RunAnalysis.read(folder))
 
 
 # =============================================================================================
@@ -436,7 +443,7 @@ def write_report(folder: Path, output: Any = None) -> Path:
 
 def _problem_of(folder: Path) -> str | None:
     """The benchmark problem of a run folder other than NSS (``metrics.json`` ``problem``)."""
-    metrics = read_json(folder / "metrics.json")
+    metrics = read_metrics(folder)
     problem = metrics.get("problem")
     return None if problem in (None, "nss") else str(problem)
 
@@ -449,7 +456,7 @@ def _problem_report(folder: Path, problem: str, run_info: dict[str, Any] | None)
         raise ResultsError(f"{folder}: no report for benchmark problem '{problem}'")
     run = run_info if run_info is not None else read_json(folder / "run.json")
     config = read_config_yaml(folder)
-    return write_ieej_report(folder, run, config, read_json(folder / "metrics.json"))
+    return write_ieej_report(folder, run, config, read_metrics(folder))
 
 
 def _stage_copy(src: Path, dst: Path) -> None:
@@ -483,7 +490,9 @@ def rebuild_report(run_dir: Path) -> Path:
     """
     run_dir = Path(run_dir)
     read_run(run_dir)
-    if not any((run_dir / f).exists() for f in ("analysis.npz", "analysis.json")):
+    read_metrics(run_dir)  # a damaged record is named as such, before anything else is judged
+    read_record(run_dir / "design.json")
+    if not any(os.path.lexists(run_dir / f) for f in ("analysis.npz", "analysis.json")):
         raise ResultsError(
             f"{run_dir} was written without the loop analysis (simulate --no-report); re-run "
             "it without --no-report, or with --margins, to make a report"
@@ -492,7 +501,7 @@ def rebuild_report(run_dir: Path) -> Path:
     if _problem_of(run_dir) is None:  # errors name the user's folder, not the staged copy
         check_run_files(run_dir)
     else:
-        _check_arrays(run_dir)
+        check_stored_arrays(run_dir)
     # the staged copy keeps every stored file, so a complete run folder of this api_version
     # (read_run above) may be rebuilt even when it predates the output marker
     with atomic_directory(run_dir, force=True, require_marker=False) as tmp:
@@ -504,19 +513,28 @@ def rebuild_report(run_dir: Path) -> Path:
     return run_dir / "report.md"
 
 
-def _check_arrays(folder: Path) -> None:
-    """Refuse a corrupt, truncated or object-holding ``pes.npz``/``analysis.npz`` (naming it)."""
+#: Arrays the reports index in each stored file, and their dimensions (NSS and IEEJ alike).
+STORED_ARRAYS = {
+    "pes.npz": {"pes": 3, "labels": 1},
+    "analysis.npz": {"labels": 1, "frequency_hz": 1, "open_loop": 2, "position": 3, "grid": 1,
+                     "stable": 1, "spectral_radius": 1},
+}
+
+
+def check_stored_arrays(folder: Path) -> None:
+    """Refuse a corrupt, truncated, object-holding or reshaped ``pes.npz``/``analysis.npz``
+    (naming it and the array)."""
     from ...npz_files import check_stored_npz
 
-    for name in ("pes.npz", "analysis.npz"):
-        if (Path(folder) / name).exists():
-            check_stored_npz(Path(folder) / name)
+    for name, ndims in STORED_ARRAYS.items():
+        if os.path.lexists(Path(folder) / name):
+            check_stored_npz(Path(folder) / name, ndims)
 
 
 def check_run_files(folder: Path) -> RunData:
     """Read a run folder's stored files as the report does, refusing corrupt ones (naming them)."""
     folder = Path(folder)
-    _check_arrays(folder)
+    check_stored_arrays(folder)
     data = load_run_data(folder)
     if not isinstance(data.metrics, dict) or not isinstance(data.design, dict):
         raise ResultsError(f"{folder}: metrics.json or design.json is not a JSON object")
@@ -549,7 +567,6 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
 
     if not run_dirs:
         raise ResultsError("compare needs at least one run folder")
-    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])
     problems = {_problem_of(Path(d)) if (Path(d) / "metrics.json").exists() else None
                 for d in run_dirs}
     if problems != {None}:
@@ -580,6 +597,7 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
         row += [nomc.get(m) for m in _COMPARE_NOMINAL]
         row += [s["worst"].get(m) for m in ("gain_margin_db", "phase_margin_deg")]
         rows.append(row)
+    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])  # the inputs read first
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
         write_compare_csv(tmp / "compare.csv", head, rows)
         md_rows = []

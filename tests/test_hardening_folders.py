@@ -1,0 +1,138 @@
+"""Run folders read defensively (issue 25, class 5): every stored file of every problem (NSS
+track following, seek, IEEJ dual-stage) is checked before use; a damaged folder is one line
+naming the file and what is wrong, exit 2, and is left as it was."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from hddbench.cli import app
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIGS = REPO / "configs"
+runner = CliRunner()
+
+EXPERIMENTS = {
+    "tf": ("name: tf\nplant: nss-v1\ncontroller: ctrl.yaml\n",
+           ["--revolutions", "30", "--cases", "0"]),
+    "seek": ("name: sk\ntask: seek\nplant: {set: nss-v2-seek, cases: [0], loop_gains: [1.0]}\n"
+             "disturbances: none\nseek: {distances_track: [10], duration_s: 0.02}\n"
+             "feedforward: {name: t, file: t.csv, column: u, reference: y}\n", []),
+    "ieej": ("name: ie\nplant: ieej-ds\ndisturbances: ieej-ds\ncontroller: ictrl.yaml\n"
+             "simulation: {revolutions: 20}\n", ["--cases", "0,1"]),
+}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    shutil.copy(CONFIGS / "controllers" / "nss-demo-pid-notch.yaml", root / "ctrl.yaml")
+    shutil.copy(CONFIGS / "controllers" / "ieej-ds-example.yaml", root / "ictrl.yaml")
+    (root / "t.csv").write_text("u,y\n0.1,1\n-0.1,10\n")
+    out = {}
+    for kind, (body, extra) in EXPERIMENTS.items():
+        (root / f"{kind}.yaml").write_text(body)
+        res = runner.invoke(app, ["simulate", str(root / f"{kind}.yaml"), "--out",
+                                  str(root / kind), *extra])
+        assert res.exit_code == 0, res.output
+        out[kind] = root / kind
+    return out
+
+
+def _edit_metrics(change):
+    def edit(d: Path) -> None:
+        m = json.loads((d / "metrics.json").read_text())
+        change(m)
+        (d / "metrics.json").write_text(json.dumps(m))
+    return edit
+
+
+def _reshape_largest(d: Path) -> None:
+    for p in d.glob("*.npz"):
+        with np.load(p) as z:
+            arrays = {k: z[k] for k in z.files}
+        name = max(arrays, key=lambda k: arrays[k].size)
+        arrays[name] = arrays[name].ravel()[:7]
+        np.savez(p, **arrays)
+
+
+def _truncate_npz(d: Path) -> None:
+    for p in d.glob("*.npz"):
+        p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])
+
+
+def _fifo(name: str):
+    def make(d: Path) -> None:
+        target = d / name if name != "npz" else sorted(d.glob("*.npz"))[0]
+        target.unlink()
+        os.mkfifo(target)
+    return make
+
+
+TAMPER = {
+    "metrics a list": (lambda d: (d / "metrics.json").write_text("[1, 2]"),
+                       "metrics.json: holds a list, not a metrics record"),
+    "metrics corrupt": (lambda d: (d / "metrics.json").write_text('{"cases": [1,'),
+                        "metrics.json: not valid JSON"),
+    "summary a string": (_edit_metrics(lambda m: m.__setitem__("summary", "x")),
+                         "metrics.json: summary is text, not a mapping"),
+    "cases null": (_edit_metrics(lambda m: m.__setitem__("cases", None)),
+                   "metrics.json: cases is null, not a list of case records"),
+    "case not a record": (_edit_metrics(lambda m: m.__setitem__("cases", ["a"])),
+                          "metrics.json: cases.0 is text, not a case record"),
+    "design a list": (lambda d: (d / "design.json").write_text("[]"),
+                      "design.json: holds a list, not a record"),
+    "config a list": (lambda d: (d / "config.yaml").write_text("- 1\n"),
+                      "config.yaml: cannot read"),
+    "npz truncated": (_truncate_npz, "not a readable .npz (truncated or corrupt)"),
+    "npz reshaped": (_reshape_largest, "hddbench writes it"),
+    "npz a FIFO": (_fifo("npz"), "is a FIFO (named pipe), not a regular file"),
+    "metrics a FIFO": (_fifo("metrics.json"), "metrics.json: is a FIFO"),
+}
+
+
+def _tree(root: Path) -> dict[str, str]:
+    out = {}
+    for p in sorted(root.rglob("*")):
+        if p.is_fifo():
+            out[str(p.relative_to(root))] = "fifo"
+        elif p.is_file():
+            out[str(p.relative_to(root))] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
+@pytest.mark.parametrize("damage", sorted(TAMPER))
+@pytest.mark.parametrize("kind", sorted(EXPERIMENTS))
+def test_a_damaged_run_folder_is_one_line_naming_the_file(runs, tmp_path, kind, damage):
+    tamper, fragment = TAMPER[damage]
+    folder = tmp_path / "run"
+    shutil.copytree(runs[kind], folder)
+    tamper(folder)
+    before = _tree(tmp_path)
+    commands = [["report", str(folder)],
+                ["compare", str(folder), str(runs[kind]), "--out", str(tmp_path / "cmp")]]
+    if damage.startswith(("metrics", "summary", "cases", "case")):
+        commands.append(["baseline", str(folder), "--to", str(tmp_path / "b.json")])
+    for command in commands:
+        done: list = []
+        worker = threading.Thread(target=lambda c=command: done.append(runner.invoke(app, c)),
+                                  daemon=True)
+        worker.start()
+        worker.join(60)
+        assert not worker.is_alive(), f"{command[0]} blocked on {damage}"
+        res = done[0]
+        text = res.output.strip()
+        assert res.exit_code == 2, (command[0], text)
+        assert len(text.splitlines()) == 1 and "Traceback" not in text, text
+        assert str(folder) in text and fragment in text, (command[0], text)
+        assert "without the loop analysis" not in text, text
+    assert _tree(tmp_path) == before  # nothing written, the damaged folder as it was
