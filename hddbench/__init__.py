@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 #: public name -> module that defines it
 _LAZY = {
     "evaluate": "hddbench.api",
+    "limit": "hddbench.api",
     "design": "hddbench.api",
     "save_design": "hddbench.api",
     "load_plant_set": "hddbench.api",
@@ -45,6 +46,7 @@ __all__ = [
     "evaluate",
     "run",
     "predict",
+    "limit",
     "design",
     "save_design",
     "load_plant_set",
@@ -63,7 +65,7 @@ __all__ = [
 if TYPE_CHECKING:  # pragma: no cover
     __version__: str
     from . import controllers
-    from .api import Run, design, evaluate, load_plant_set, predict, run, save_design
+    from .api import Run, design, evaluate, limit, load_plant_set, predict, run, save_design
     from .core.controller import Controller, HoldSchedule
     from .errors import ConfigError, DesignError, HddbenchError, ResultsError, SimulationError
     from .problems.nss_tf import figures

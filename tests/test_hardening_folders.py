@@ -124,7 +124,7 @@ def test_a_damaged_run_folder_is_one_line_naming_the_file(runs, tmp_path, kind, 
         commands.append(["baseline", str(folder), "--to", str(tmp_path / "b.json")])
     for command in commands:
         done: list = []
-        worker = threading.Thread(target=lambda c=command: done.append(runner.invoke(app, c)),
+        worker = threading.Thread(target=lambda c=command, d=done: d.append(runner.invoke(app, c)),
                                   daemon=True)
         worker.start()
         worker.join(60)

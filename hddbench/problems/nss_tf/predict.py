@@ -21,7 +21,7 @@ diagonal, 18 states).  With unit white ``v = [e_s, e_f, e_t]`` the augmented loo
 (``G_s``, ``G_r``, ``G_t``: the columns of G for s, r, t; alike for J).  Its stationary state
 covariance is the solution of one discrete Lyapunov equation per case,
 
-    P = A P A' + B B'          (scipy.linalg.solve_discrete_lyapunov)
+    P = A P A' + B B'          (modal form, or hddbench.core.lyapunov.solve_stein)
 
 and the stationary output covariance is ``R(0) = C P C' + D D'``.  The simulation starts from
 rest (``Z[0] = 0``), so ``P_k = P - A^k P A'^k``; the window mean over ``k in [a, b)`` is exact
@@ -60,6 +60,13 @@ averages over uniform phases (sampled; the response is linear in ``cos phi_h``, 
   ``3 sqrt(E[var])``.
 - **position 3sigma**: the same over all grid points ``p_1..p_g`` pooled (``N g`` values).
 
+**4. The PES budget.**  Every variance above is a sum over the independent sources: the
+random ones through their columns of ``B`` and ``D`` (``P`` and ``Phi`` are sums over input
+columns), the RRO through ``det``.  Per source, the PES variance (``N / (N - 1)`` times the
+random variance, or the RRO's windowed spread averaged over the seeds) and the NRPE variance
+(zero for the RRO) add up to the totals (``budget=True``; :mod:`hddbench.problems.nss_tf.budget`
+turns them into 3sigma contributions and shares).
+
 ``E[3 sqrt(var)]`` is taken as ``3 sqrt(E[var])``: the sample variance of 2e5 correlated
 samples has a relative spread below 1e-2, so the Jensen bias is below 1e-4.
 
@@ -82,7 +89,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import block_diag, solve_discrete_lyapunov
 
 from ...core.loop import ClosedLoop
 from ...core.metrics import PERCENT_PER_TRACK, evaluation_start
@@ -204,6 +210,18 @@ class Window:
         return np.bincount(k, minlength=self.sectors).astype(float)
 
 
+def _block_diag(blocks: Sequence[NDArray]) -> NDArray[np.float64]:
+    """The blocks on the diagonal of a zero matrix (``scipy.linalg.block_diag`` of 2-D
+    float arrays; numpy alone, so that a cached prediction loads no scipy)."""
+    rows, cols = sum(b.shape[0] for b in blocks), sum(b.shape[1] for b in blocks)
+    out = np.zeros((rows, cols))
+    r = c = 0
+    for b in blocks:
+        out[r : r + b.shape[0], c : c + b.shape[1]] = b
+        r, c = r + b.shape[0], c + b.shape[1]
+    return out
+
+
 def noise_model(spec: DisturbanceSpec, timing: Timing) -> NoiseModel:
     """White-noise model of a generated disturbance set (module docstring, step 1)."""
     Ts = timing.sample_time
@@ -211,8 +229,8 @@ def noise_model(spec: DisturbanceSpec, timing: Timing) -> NoiseModel:
     gain = spec.flutter.gain
     blocks = [_second_order_ss(*flutter_filter(mode, Ts), gain) for mode in spec.flutter_modes]
     if blocks:
-        Af = block_diag(*[m[0] for m in blocks])
-        Bf = block_diag(*[m[1] for m in blocks])
+        Af = _block_diag([m[0] for m in blocks])
+        Bf = _block_diag([m[1] for m in blocks])
         Cf = np.hstack([m[2] for m in blocks])
         Df = np.hstack([m[3] for m in blocks])
     else:
@@ -371,13 +389,18 @@ def _schur_one(
     """The same for one loop by two Lyapunov equations (the route for ill-conditioned A).
 
     ``P = A P A' + B B'``, ``Q = A Q A' + P``: ``sum_{k=a}^{b-1} A^k P A'^k = A^a Q A'^a -
-    A^b Q A'^b``.
+    A^b Q A'^b``; both solved in A's Schur basis with extended-precision refinement
+    (:func:`hddbench.core.lyapunov.solve_stein`: 1e-12 relative on high-gain LQG loops, where
+    scipy's bilinear route gives 1e-6).
     """
+    # only this fallback route needs scipy (via the analysis and Stein modules): a prediction
+    # of well-conditioned loops, e.g. from cached loops, loads none
     from ...core.analysis import DiscreteResponse
+    from ...core.lyapunov import solve_stein
 
     Bw = B[:, :nv]
-    P = solve_discrete_lyapunov(A, Bw @ Bw.T)
-    Q = solve_discrete_lyapunov(A, P)
+    P = solve_stein(A, Bw @ Bw.T)
+    Q = solve_stein(A, P)
     DD = np.einsum("ij,ij->i", D[:, :nv], D[:, :nv])
     var = []
     for a, b in spans:
@@ -413,6 +436,7 @@ def _predict_group(
     window: Window,
     phases: str,
     dr: _Draws,
+    budget: bool = False,
 ) -> list[dict[str, Any]]:
     """Figures of stable loops of one order and output layout, batched (module docstring)."""
     ns, rd, N = window.sectors, window.revolutions, window.samples
@@ -475,6 +499,24 @@ def _predict_group(
         )
     else:
         rpe_pp = np.ptp(d_pes + noise_rev, axis=2)
+    parts_budget: dict[str, tuple[NDArray, NDArray]] = {}
+    if budget:  # 4. the PES budget: every figure is a sum over the sources (module docstring)
+        nd = noise.Bf.shape[1]
+        cols = {"torque": np.arange(1 + nd, nv), "sensor": np.arange(0, 1),
+                "flutter": np.arange(1, 1 + nd)}
+        for src, cs in cols.items():
+            vr_s, va_s = _modal_variances(
+                lam, Cm, Bm[:, :, cs], np.einsum("cij,cij->ci", D[:, :, cs], D[:, :, cs]), spans
+            )
+            for j in (int(x) for x in np.flatnonzero(cond > _MODAL_COND)):
+                Bs = np.concatenate([B[j][:, cs], B[j][:, nv:]], axis=1)
+                Ds = np.concatenate([D[j][:, cs], D[j][:, nv:]], axis=1)
+                (vr_s[j], va_s[j]), _, _ = _schur_one(A[j], Bs, C[j], Ds, z[:1], cs.size, spans)
+            ph = np.sum(np.abs(h_pes[:, cs]) ** 2, axis=1)
+            ph = np.concatenate([ph, ph[:, 1 : (ns + 1) // 2][:, ::-1]], axis=1)
+            nrpe_s = rd / (rd - 1) * (vr_s[:, 0] - ph.mean(axis=1) / rd)
+            parts_budget[src] = (va_s[:, 0] * N / (N - 1), nrpe_s)
+        parts_budget["rro"] = (det_pes.mean(axis=1), np.zeros(len(loops)))
     scale = 3.0 * PERCENT_PER_TRACK
     per = {
         "rpe_pp": rpe_pp * PERCENT_PER_TRACK,
@@ -495,6 +537,11 @@ def _predict_group(
             entry["per_seed"] = {key: [float(v) for v in vals[i]] for key, vals in per.items()}
         entry["pes_random_3sigma"] = float(scale * np.sqrt(var_all[i, 0]))
         entry["modal"] = bool(cond[i] <= _MODAL_COND)
+        if budget:
+            entry["budget"] = {
+                src: {"pes_variance": float(pv[i]), "nrpe_variance": float(nv_[i])}
+                for src, (pv, nv_) in parts_budget.items()
+            }
         out.append(entry)
     return out
 
@@ -507,6 +554,7 @@ def predict_loops(
     *,
     phases: str = "seeds",
     samples: int = DEFAULT_SAMPLES,
+    budget: bool = False,
 ) -> list[dict[str, Any]]:
     """Predicted figures [%TP] of every case (module docstring), batched over the cases.
 
@@ -521,14 +569,17 @@ def predict_loops(
         over uniform phases.
     samples : int
         Draws for the RPEpp expectation (and the phases).
+    budget : bool
+        Add each source's share (module docstring, step 4).
 
     Returns
     -------
     list of dict
         Per case ``label``, ``stable``, ``spectral_radius`` and, for a stable loop,
         ``nrpe_3sigma``, ``rpe_pp``, ``pes_3sigma``, ``position_3sigma`` [%TP], ``per_seed``
-        (phases="seeds"), ``pes_random_3sigma`` (the random sources alone) and ``modal``
-        (which route solved it).
+        (phases="seeds"), ``pes_random_3sigma`` (the random sources alone), ``modal``
+        (which route solved it) and with ``budget`` the ``budget`` per source (``torque``,
+        ``sensor``, ``flutter``, ``rro``): ``pes_variance`` and ``nrpe_variance`` [track^2].
     """
     if phases not in PHASES:
         raise ConfigError(f"unknown phases '{phases}' (allowed: {', '.join(PHASES)})", "--phases")
@@ -548,7 +599,8 @@ def predict_loops(
                       "spectral_radius": float(lp.spectral_radius)}
     for idx in groups.values():
         for i, entry in zip(
-            idx, _predict_group([loops[i] for i in idx], noise, rro, window, phases, dr),
+            idx,
+            _predict_group([loops[i] for i in idx], noise, rro, window, phases, dr, budget),
             strict=True,
         ):
             out[i] = entry
@@ -563,9 +615,11 @@ def predict_loop(
     *,
     phases: str = "seeds",
     samples: int = DEFAULT_SAMPLES,
+    budget: bool = False,
 ) -> dict[str, Any]:
     """:func:`predict_loops` of one case."""
-    return predict_loops([loop], noise, rro, window, phases=phases, samples=samples)[0]
+    return predict_loops([loop], noise, rro, window, phases=phases, samples=samples,
+                         budget=budget)[0]
 
 
 @dataclass
@@ -620,6 +674,36 @@ def check_predictable(cfg: Any, command: str) -> None:
             "disturbances",
         )
 
+#: The user-cache kind of a config's closed loops (:mod:`hddbench.user_cache`).
+LOOPS_CACHE = "predict-loops"
+
+
+def designed_loops(cfg: Any) -> list[ClosedLoop]:
+    """The closed loops of every case of ``cfg`` under its designed controller, reused from the
+    user cache when the same config (hash), hddbench version and package files made them
+    before (:mod:`hddbench.user_cache`); otherwise designed, closed and stored.  A cached loop
+    is the stored one bit for bit."""
+    from ...core.loop import close_loop
+    from ...user_cache import load_arrays, store_arrays
+    from .run import design_controller
+
+    key = cfg.hash
+    hit = load_arrays(LOOPS_CACHE, key, ("count",))
+    if hit is not None:
+        try:
+            return [ClosedLoop.from_arrays(hit, f"{i}_") for i in range(int(hit["count"]))]
+        except (KeyError, ValueError, TypeError):
+            pass  # an entry of another layout: designed again and rewritten below
+    ctrl = design_controller(cfg.controller, cfg.plants)
+    loops = [close_loop(p, ctrl, cfg.plants.timing, cfg.simulation.intersample_points)
+             for p in cfg.plants]
+    arrays: dict[str, NDArray] = {"count": np.array(len(loops))}
+    for i, lp in enumerate(loops):
+        arrays.update(lp.as_arrays(f"{i}_"))
+    store_arrays(LOOPS_CACHE, key, arrays)
+    return loops
+
+
 def predict_experiment(
     cfg: Any,
     *,
@@ -627,8 +711,11 @@ def predict_experiment(
     loops: Sequence[ClosedLoop] | None = None,
     phases: str = "seeds",
     samples: int = DEFAULT_SAMPLES,
+    budget: bool = False,
 ) -> Prediction:
     """Predict every case of a :class:`hddbench.config.RunConfig` (its seeds and revolutions).
+
+    ``budget`` adds each source's variances to every case (:func:`predict_loops`).
 
     Raises
     ------
@@ -637,16 +724,17 @@ def predict_experiment(
     """
     from ...core.loop import close_loop
     from ...core.metrics import METRICS, summarise
-    from .run import case_info, design_controller
+    from .run import case_info
 
     if phases not in PHASES:
         raise ConfigError(f"unknown phases '{phases}' (allowed: {', '.join(PHASES)})", "--phases")
     check_predictable(cfg, "predict")
     timing = cfg.plants.timing
     sim = cfg.simulation
-    if loops is None:
-        ctrl = controller or design_controller(cfg.controller, cfg.plants)
-        loops = [close_loop(p, ctrl, timing, sim.intersample_points) for p in cfg.plants]
+    if loops is None and controller is None:
+        loops = designed_loops(cfg)
+    elif loops is None:
+        loops = [close_loop(p, controller, timing, sim.intersample_points) for p in cfg.plants]
     t0 = time.perf_counter()
     spec = cfg.disturbances.to_spec()
     seeds = range(sim.seed, sim.seed + sim.seeds)
@@ -657,6 +745,7 @@ def predict_experiment(
         evaluation_window(timing, sim.revolutions),
         phases=phases,
         samples=samples,
+        budget=budget,
     )
     stable = np.array([c["stable"] for c in cases])
     per_case = {

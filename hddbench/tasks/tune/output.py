@@ -59,10 +59,7 @@ def plot_trace(
     path: Path, trace: list[Evaluation], objective: Objective, constraints: list[Constraint]
 ) -> None:
     """``trace.png``: objective (feasible, infeasible, incumbent) and margins vs evaluations."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ...core.plots import plt  # hddbench's one backend set-up
 
     idx = np.array([e.index for e in trace])
     fig_v = np.array([e.figure for e in trace], float)
@@ -78,18 +75,19 @@ def plot_trace(
             cur = v
         best[i] = cur
     ax.plot(idx, best, "-", color="C3", label="incumbent (feasible)")
-    ax.set_ylabel(objective.label)
+    ax.set_ylabel(objective.axis_label)
+    ax.set_title(f"objective: {objective.axis_label}", fontsize=10)
     ax.legend(loc="best", fontsize=8)
     ax.grid(True, alpha=0.3)
     ax = axes[1]
-    labels = [f"{STABILITY}: 100 (1 - rho) [%]"] + [c.label for c in constraints]
+    labels = [f"{STABILITY}: 100 (1 - rho) [%]"] + [c.axis_label for c in constraints]
     for j, lab in enumerate(labels):
         m = np.array([e.margins[j] if len(e.margins) > j else np.nan for e in trace], float)
         m = np.where(m <= -1e5, np.nan, m)  # failed designs
         ax.plot(idx, m, ".", ms=3, label=lab)
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xlabel("evaluation")
-    ax.set_ylabel("constraint margin (>= 0 met)")
+    ax.set_ylabel("constraint margin, in each one's unit (>= 0 met)")
     ax.legend(loc="best", fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
@@ -103,12 +101,8 @@ def plot_tradeoff(
     """``tradeoff.png``: the objective against each constraint's value over every stable
     evaluation, with the constraint's bound and the Pareto front (best objective for at least
     that constraint value): what a constraint costs when the target cannot be reached."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from ...core.metrics import METRICS
+    from ...core.plots import plt  # hddbench's one backend set-up
 
     n = max(len(constraints), 1)
     fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4.2), squeeze=False)
