@@ -57,12 +57,22 @@ def test_licence_citation_and_changelog_agree_with_pyproject():
     assert f"## [{_project_version()}]" in changelog
 
 
+def test_no_markdown_line_is_a_comment():
+    """myst reads a line starting with % as a comment: a wrapped "%TP" would vanish."""
+    for page in (REPO / "docs").rglob("*.md"):
+        if "_build" in page.parts:
+            continue
+        lines = page.read_text().splitlines()
+        assert not [i + 1 for i, line in enumerate(lines) if line.startswith("%")], page
+
+
 def test_docs_pick_up_every_page():
     """Pages others add as docs/*.md are in the site without editing the index (a glob)."""
     index = (REPO / "docs" / "index.md").read_text()
     assert re.search(r"```\{toctree\}\n(?::[^\n]*\n)*:glob:\n(?::[^\n]*\n)*\n\*\n```", index)
-    for folder in ("problems", "controllers"):
-        assert f"{folder}/*" in index
+    for folder in ("problems", "controllers"):  # listed in reading order, every page
+        for page in (REPO / "docs" / folder).glob("*.md"):
+            assert f"{folder}/{page.stem}\n" in index, page
 
 
 def test_config_reference_covers_every_key_of_every_controller_kind():

@@ -113,10 +113,14 @@ def _bounds(field: Any) -> str:
     for meta in field.metadata:
         for attr, word in _BOUNDS:
             value = getattr(meta, attr, None)
-            if value is not None:
-                suffix = " items" if attr.endswith("length") else ""
-                out.append(f"{word} {value:g}{suffix}" if isinstance(value, float)
-                           else f"{word} {value}{suffix}")
+            if value is None:
+                continue
+            if attr == "min_length" and value == 1:
+                out.append("not empty")
+            elif attr.endswith("length"):
+                out.append(f"{word} {value} items")
+            else:
+                out.append(f"{word} {value:g}" if isinstance(value, float) else f"{word} {value}")
     return ", ".join(out)
 
 
