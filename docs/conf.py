@@ -69,7 +69,7 @@ html_theme = "alabaster"
 html_theme_options = {
     "description": "HDD servo benchmark runner",
     "fixed_sidebar": True,
-    "page_width": "1340px",
+    "page_width": "1240px",
     "sidebar_width": "260px",
 }
 html_sidebars = {"**": ["about.html", "navigation.html", "relations.html", "searchbox.html"]}
