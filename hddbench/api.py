@@ -368,12 +368,8 @@ def metrics_data(
 
     Parameters
     ----------
-    metrics : dict
-        What ``metrics.json`` holds.
-    title : str
-        Table title.
-    columns : sequence of str, optional
-        Which of the figures to show (default all).
+    metrics, title, columns
+        As for :func:`metrics_table`.
 
     Returns
     -------
