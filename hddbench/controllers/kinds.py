@@ -16,6 +16,7 @@ _KINDS = {
     "cra-pid": ("hddbench.controllers.cra_pid", "CraPidConfig", "design"),
     "pid": ("hddbench.controllers.pid", "PidConfig", "design"),
     "sdhinf": ("hddbench.controllers.sdhinf", "SdhinfConfig", "design"),
+    "h2-multimodel": ("hddbench.problems.nss_tf.h2_design", "H2MultiModelConfig", "design"),
 }
 
 

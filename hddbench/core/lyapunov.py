@@ -55,7 +55,9 @@ def _schur_solve(
     return 0.5 * (P + P.T)
 
 
-def solve_stein(A: NDArray[np.float64], Q: NDArray[np.float64]) -> NDArray[np.float64]:
+def solve_stein(
+    A: NDArray[np.float64], Q: NDArray[np.float64], refine: int = _REFINE
+) -> NDArray[np.float64]:
     """Solution of ``P = A P A^T + Q`` (A Schur stable, Q symmetric), accurate to its conditioning.
 
     Parameters
@@ -64,6 +66,9 @@ def solve_stein(A: NDArray[np.float64], Q: NDArray[np.float64]) -> NDArray[np.fl
         Spectral radius below 1.
     Q : ndarray (n, n)
         Symmetric.
+    refine : int
+        Extended-precision refinement steps (0: the Schur recursion alone, backward stable,
+        for optimisers that need speed more than the last digits).
 
     Returns
     -------
@@ -90,7 +95,7 @@ def solve_stein(A: NDArray[np.float64], Q: NDArray[np.float64]) -> NDArray[np.fl
     P = _schur_solve(T, U, Qs)
     Al, Ql = A.astype(np.longdouble), Qs.astype(np.longdouble)
     Pl = P.astype(np.longdouble)
-    for _ in range(_REFINE):
+    for _ in range(refine):
         R = Al @ Pl @ Al.T + Ql - Pl  # the residual in extended precision
         Rd = np.asarray(R, float)
         Pl = Pl + _schur_solve(T, U, 0.5 * (Rd + Rd.T)).astype(np.longdouble)

@@ -1,0 +1,124 @@
+"""H2 cost, frequency response and spectral radius of an affine family of discrete systems, with
+their exact gradients (the adjoint Lyapunov equation).
+
+A family ``A(t) = A0 + sum_i t_i A_i`` (alike B, C, D) driven by unit white noise has the
+stationary cost ``J(t) = tr(C P C^T) + |D|_F^2``, ``P = A P A^T + B B^T``.  With the adjoint
+(observability) Gramian ``L = A^T L A + C^T C``,
+
+    dJ/dt_i = 2 tr(L (A_i P A^T + B_i B^T)) + 2 tr(C_i P C^T) + 2 tr(D_i D^T)
+
+(differentiate the Lyapunov equation and use ``tr(L dP) = tr(C^T C dP)`` summed over the
+series; e.g. Rautert & Sachs, *Automatica* 33(9), 1997, for the continuous-time analogue).
+The frequency response ``h(z) = C (zI - A)^-1 B + D`` of a SISO member has
+``dh/dt_i = C R A_i R B + C_i R B + C R B_i + D_i``, ``R = (zI - A)^-1``, and a simple
+eigenvalue ``lam`` with right/left vectors ``v, w`` has ``d|lam| / dt_i =
+Re(conj(lam) w^H A_i v / (w^H v)) / |lam|``.  Two Lyapunov solves give the cost and its whole
+gradient, whatever the number of parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .lyapunov import solve_stein
+
+__all__ = ["AffineSystem", "h2_cost_gradient", "response_gradient", "radius_gradient"]
+
+
+@dataclass(frozen=True)
+class AffineSystem:
+    """``(A, B, C, D)(t) = (A0, B0, C0, D0) + sum_i t_i (A_i, B_i, C_i, D_i)``.
+
+    Attributes
+    ----------
+    A0, B0, C0, D0 : ndarray
+        The member at ``t = 0``.
+    dA, dB, dC, dD : ndarray
+        Stacked directions, shape ``(p, ...)`` for p parameters.
+    """
+
+    A0: NDArray[np.float64]
+    B0: NDArray[np.float64]
+    C0: NDArray[np.float64]
+    D0: NDArray[np.float64]
+    dA: NDArray[np.float64]
+    dB: NDArray[np.float64]
+    dC: NDArray[np.float64]
+    dD: NDArray[np.float64]
+
+    @property
+    def parameters(self) -> int:
+        """Number of parameters p."""
+        return int(self.dA.shape[0])
+
+    def at(self, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """``(A, B, C, D)`` at ``t``."""
+        t = np.asarray(t, float)
+        return (
+            self.A0 + np.tensordot(t, self.dA, 1),
+            self.B0 + np.tensordot(t, self.dB, 1),
+            self.C0 + np.tensordot(t, self.dC, 1),
+            self.D0 + np.tensordot(t, self.dD, 1),
+        )
+
+
+def h2_cost_gradient(
+    sys: AffineSystem, t: NDArray[np.float64], refine: int = 2
+) -> tuple[float, NDArray[np.float64]]:
+    """``J(t)`` and ``dJ/dt`` (module docstring); raises ValueError when ``A(t)`` is unstable.
+
+    ``refine``: extended-precision refinement steps of the two Lyapunov equations
+    (:func:`hddbench.core.lyapunov.solve_stein`).
+    """
+    A, B, C, D = sys.at(t)
+    P = solve_stein(A, B @ B.T, refine)
+    L = solve_stein(A.T, C.T @ C, refine)
+    J = float(np.trace(C @ P @ C.T) + np.sum(D * D))
+    PA = P @ A.T
+    LB = L @ B
+    CP = C @ P
+    grad = 2.0 * (
+        np.einsum("ij,pji->p", L, sys.dA @ PA)
+        + np.einsum("pij,ij->p", sys.dB, LB)
+        + np.einsum("pij,ij->p", sys.dC, CP)
+        + np.einsum("pij,ij->p", sys.dD, D)
+    )
+    return J, grad
+
+
+def response_gradient(
+    sys: AffineSystem, t: NDArray[np.float64], z: NDArray[np.complex128]
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """``h(z)`` (nz,) of output 0 / input 0 and ``dh/dt`` (p, nz) (module docstring)."""
+    A, B, C, D = sys.at(t)
+    n = A.shape[0]
+    M = z[:, None, None] * np.eye(n)[None] - A[None]
+    b = B[:, 0]
+    c = C[0]
+    x = np.linalg.solve(M, np.broadcast_to(b, (z.size, n))[..., None])[..., 0]  # R b
+    y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(c, (z.size, n))[..., None])[..., 0]
+    h = x @ c + D[0, 0]  # c^T R b
+    dh = (
+        np.sum((y[None] @ sys.dA) * x[None], axis=2)
+        + np.einsum("pi,fi->pf", sys.dC[:, 0, :], x)
+        + np.einsum("fi,pi->pf", y, sys.dB[:, :, 0])
+        + sys.dD[:, 0, 0][:, None]
+    )
+    return h, dh
+
+
+def radius_gradient(
+    sys: AffineSystem, t: NDArray[np.float64]
+) -> tuple[float, NDArray[np.float64]]:
+    """Spectral radius of ``A(t)`` and its gradient (the dominant eigenvalue, assumed simple)."""
+    A = sys.at(t)[0]
+    lam, V = np.linalg.eig(A)
+    k = int(np.argmax(np.abs(lam)))
+    W = np.linalg.inv(V)
+    v, w = V[:, k], W[k]  # w A = lam w, w v = 1
+    dl = np.einsum("i,pij,j->p", w, sys.dA, v)
+    r = float(abs(lam[k]))
+    return r, (np.conj(lam[k]) * dl).real / r

@@ -1,0 +1,442 @@
+"""A multi-model H2 designer: one fixed-structure controller for every case of a plant set at once.
+
+The controller is a stage at Ts of fixed order n in controllable canonical form, followed by a
+fixed stage at Ts/m (the benchmark's notch stage, or none)::
+
+    C1(z) = d + (c_1 z^{n-1} + ... + c_n) / (z^n + a_1 z^{n-1} + ... + a_n)
+
+with the parameters ``t = (a_1..a_n, c_1..c_n, d)``.  Its state space ``A = companion(a)``,
+``B = e_1``, ``C = c``, ``D = d`` is affine in ``t``; the series with the fixed stage and the
+lifted closed loop of :func:`hddbench.core.loop.close_loop` are affine in the controller's
+matrices (the loop is linear in them), and so is the predictor's white-noise augmentation
+(:mod:`hddbench.problems.nss_tf.predict`, step 1).  So for every case the augmented loop is
+exactly ``A(t) = A0 + sum_i t_i A_i``: the directions are the loops of the unit parameters less
+the loop at ``t = 0``, built once (:func:`case_family`).  Then (:mod:`hddbench.core.h2_gradient`)
+
+- the stationary PES variance of the random sources (the H2 cost; the NRPE 3sigma is
+  ``300 sqrt`` of it to 1e-4) and its gradient cost two Lyapunov equations per case;
+- the sensitivity ``S = PES / sensor = 1 / (1 + L)`` on a frequency grid and its gradient,
+  for the margin constraint: the Nyquist curve ``L`` keeps out of a disc holding the
+  gain-margin segment and the phase-margin arc (:func:`margin_disc`) on every case;
+- the spectral radius of every loop below ``1 - 1e-4``.
+
+SLSQP (scipy.optimize.minimize) minimises the mean (or worst, through a bound variable) NRPE
+3sigma from one or several starts; the margins of the result are then measured by
+:func:`hddbench.tasks.tune.evaluate.loop_margins`-like analysis in the caller.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field
+from scipy.optimize import minimize
+
+from ...controllers.baseline import NSS_DEMO_PID_DEN, NSS_DEMO_PID_NUM, benchmark_notch_stage
+from ...core.controller import Controller
+from ...core.h2_gradient import AffineSystem, h2_cost_gradient, radius_gradient, response_gradient
+from ...core.loop import close_loop
+from ...core.timing import Timing
+from ...errors import DesignError
+from ..nss_common.disturbances import DisturbanceSpec
+from ..nss_common.plants import Plant, PlantSet
+from .predict import NoiseModel, _augmented, noise_model
+
+__all__ = [
+    "H2MultiModelConfig",
+    "design",
+    "margin_disc",
+    "Structure",
+    "stage1_parameters",
+    "structure_controller",
+    "case_family",
+    "H2DesignResult",
+    "MultiModelH2",
+]
+
+_SCALE = 300.0  # 3 sigma in %TP from the variance in track^2
+
+
+@dataclass(frozen=True)
+class Structure:
+    """The tuned stage's order and the fixed stage behind it.
+
+    Attributes
+    ----------
+    order : int
+        n, the order of the stage at Ts.
+    stage2 : tuple of ndarray, optional
+        ``(A2, B2, C2, D2)`` at ``Ts / rate_multiple`` (None: single-rate).
+    rate_multiple : int
+    sample_time : float
+        Ts [s].
+    """
+
+    order: int
+    stage2: tuple[NDArray[np.float64], ...] | None
+    rate_multiple: int
+    sample_time: float
+
+    @property
+    def parameters(self) -> int:
+        """2 n + 1."""
+        return 2 * self.order + 1
+
+
+def stage1_parameters(num: Sequence[float], den: Sequence[float], order: int) -> NDArray:
+    """``t`` of a proper ``num(z) / den(z)`` (highest power first), padded to ``order`` with
+    cancelling factors ``z`` (a pole and a zero at 0: the same transfer function)."""
+    b = np.asarray(num, float)
+    a = np.asarray(den, float)
+    b = b[np.argmax(b != 0):] if np.any(b) else b[-1:]
+    a = a[np.argmax(a != 0):]
+    b, a = b / a[0], a / a[0]
+    n0 = a.size - 1
+    if b.size > a.size or order < n0:
+        raise ValueError(f"need a proper transfer function of order <= {order}")
+    b = np.concatenate([np.zeros(a.size - b.size), b])
+    pad = order - n0
+    b = np.concatenate([b, np.zeros(pad)])
+    a = np.concatenate([a, np.zeros(pad)])
+    d = b[0]
+    c = (b - d * a)[1:]
+    return np.concatenate([a[1:], c, [d]])
+
+
+def _stage1(t: NDArray, n: int) -> tuple[NDArray, ...]:
+    A = np.zeros((n, n))
+    A[0] = -t[:n]
+    A[1:, :-1] += np.eye(n - 1)
+    B = np.zeros((n, 1))
+    B[0, 0] = 1.0
+    return A, B, t[n : 2 * n].reshape(1, n), np.array([[t[2 * n]]])
+
+
+def structure_controller(structure: Structure, t: NDArray, name: str = "h2-multimodel"
+                         ) -> Controller:
+    """The controller of parameters ``t`` (stage 1 followed by the fixed stage)."""
+    A, B, C, D = _stage1(np.asarray(t, float), structure.order)
+    ctrl = Controller.single_rate(A, B, C, D, structure.sample_time, name, "h2-multimodel")
+    if structure.stage2 is not None:
+        A2, B2, C2, D2 = structure.stage2
+        ctrl = ctrl.followed_by(A2, B2, C2, D2, structure.rate_multiple)
+    return ctrl
+
+
+@dataclass(frozen=True)
+class CaseFamily:
+    """One case's affine families: the augmented PES loop and the sensitivity loop."""
+
+    label: str
+    cost: AffineSystem  # unit white inputs -> PES (random sources)
+    sens: AffineSystem  # sensor -> PES: the sensitivity S
+    loop: AffineSystem  # the loop alone (F): its spectral radius
+
+
+def _affine(mats: Sequence[tuple[NDArray, ...]]) -> AffineSystem:
+    base = mats[0]
+    d = [np.stack([m[k] - base[k] for m in mats[1:]]) for k in range(4)]
+    return AffineSystem(*base, *d)
+
+
+def case_family(
+    plant: Plant, structure: Structure, timing: Timing, noise: NoiseModel
+) -> CaseFamily:
+    """The exact affine families of one case (module docstring): p + 1 loops, built once."""
+    p = structure.parameters
+    rows = np.array([0], np.intp)
+    cost: list[tuple[NDArray, ...]] = []
+    sens: list[tuple[NDArray, ...]] = []
+    loop: list[tuple[NDArray, ...]] = []
+    for i in range(-1, p):
+        t = np.zeros(p)
+        if i >= 0:
+            t[i] = 1.0
+        lp = close_loop(plant, structure_controller(structure, t), timing, 1)
+        A, B, C, D = _augmented(lp, noise, rows)
+        cost.append((A, B[:, :-1], C, D[:, :-1]))
+        sens.append((lp.F, lp.G[:, :1], lp.H[:1], lp.J[:1, :1]))
+        loop.append((lp.F, lp.G[:, :1], lp.H[:1], lp.J[:1, :1]))
+    return CaseFamily(plant.label, _affine(cost), _affine(sens), _affine(loop))
+
+
+@dataclass
+class H2DesignResult:
+    """What the designer found and what it cost.
+
+    Attributes
+    ----------
+    parameters : ndarray
+        ``t`` of the best design.
+    controller : Controller
+    nrpe_3sigma : ndarray
+        Per case, ``300 sqrt(J)`` [%TP] (stationary).
+    max_sensitivity_db : ndarray
+        Per case, on the design grid.
+    evaluations, gradient_evaluations : int
+    seconds : float
+        Designer wall time (families included) [s].
+    starts : list of dict
+        Per start: ``start``, ``objective``, ``success``, ``message``.
+    """
+
+    parameters: NDArray[np.float64]
+    controller: Controller
+    nrpe_3sigma: NDArray[np.float64]
+    max_sensitivity_db: NDArray[np.float64]
+    evaluations: int
+    gradient_evaluations: int
+    seconds: float
+    starts: list[dict[str, Any]] = field(default_factory=list)
+
+
+def margin_disc(gain_margin_db: float, phase_margin_deg: float) -> tuple[float, float]:
+    """Centre and radius of a disc in the L plane that holds the points a Nyquist curve must
+    avoid for the margins: the segment ``[-1/a, -a]`` (``a = 10^(-Gm/20)``) and the unit-circle
+    arc within ``Pm`` of -180 deg.  ``|L - c| >= r`` on every frequency gives both margins."""
+    a = 10.0 ** (-gain_margin_db / 20.0)
+    c = -0.5 * (a + 1.0 / a)
+    r = 0.5 * (1.0 / a - a)
+    arc = abs(np.exp(1j * np.pi * (1.0 - phase_margin_deg / 180.0)) - c)
+    return c, max(r, float(arc))
+
+
+class MultiModelH2:
+    """Minimise the mean (or worst) NRPE 3sigma over all cases under robustness constraints.
+
+    Parameters
+    ----------
+    plants : sequence of Plant
+    structure : Structure
+    timing : Timing
+    noise : NoiseModel
+    gain_margin_db, phase_margin_deg : float
+        Required on every case, through the disc of :func:`margin_disc`: ``|L(z) - c| >= r``
+        on the frequency grid (L from the sensitivity ``S = 1 / (1 + L)``).
+    aggregate : {"mean", "worst"}
+    grid_points : int
+        Frequencies of the margin constraint, 50 Hz to the Nyquist frequency (log-spaced).
+    """
+
+    def __init__(
+        self,
+        plants: Sequence[Plant],
+        structure: Structure,
+        timing: Timing,
+        noise: NoiseModel,
+        gain_margin_db: float = 5.0,
+        phase_margin_deg: float = 30.0,
+        aggregate: str = "mean",
+        grid_points: int = 600,
+    ):
+        if aggregate not in ("mean", "worst"):
+            raise ValueError(f"aggregate must be 'mean' or 'worst', got '{aggregate}'")
+        t0 = time.perf_counter()
+        self.structure = structure
+        self.families = [case_family(p, structure, timing, noise) for p in plants]
+        self.family_seconds = time.perf_counter() - t0
+        self.disc = margin_disc(gain_margin_db, phase_margin_deg)
+        self.aggregate = aggregate
+        f = np.geomspace(50.0, 0.5 / timing.sample_time * 0.999, grid_points)
+        self.z = np.exp(2j * np.pi * f * timing.sample_time)
+        self.evaluations = 0
+        self.gradient_evaluations = 0
+        self._cache: dict[bytes, dict[str, NDArray]] = {}
+
+    # ------------------------------------------------------------------ figures and gradients
+    def evaluate(self, t: NDArray) -> dict[str, NDArray]:
+        """Every figure and gradient at ``t`` (cached for the last point).
+
+        ``nrpe`` (c,) ``300 sqrt(J)`` (inf where unstable) and ``nrpe_grad`` (c, p);
+        ``margin`` (c,) ``(min |L - c|^2 - r^2) / r^2`` (>= 0 feasible) and ``margin_grad``;
+        ``radius`` (c,) ``1 - 1e-4 - rho(F)`` and ``radius_grad``.
+        """
+        t = np.asarray(t, float)
+        key = t.tobytes()
+        if key in self._cache:
+            return self._cache[key]
+        self.evaluations += 1
+        self.gradient_evaluations += 1
+        c0, r0 = self.disc
+        out: dict[str, list[Any]] = {k: [] for k in ("nrpe", "nrpe_grad", "margin",
+                                                      "margin_grad", "radius", "radius_grad")}
+        for fam in self.families:
+            r, g = radius_gradient(fam.loop, t)
+            out["radius"].append(1.0 - 1e-4 - r)
+            out["radius_grad"].append(-g)
+            try:
+                if r >= 1.0:
+                    raise ValueError("unstable")
+                J, gj = h2_cost_gradient(fam.cost, t, refine=0)
+                out["nrpe"].append(_SCALE * np.sqrt(J))
+                out["nrpe_grad"].append(_SCALE * gj / (2.0 * np.sqrt(J)))
+            except ValueError:
+                out["nrpe"].append(np.inf)
+                out["nrpe_grad"].append(np.zeros(t.size))
+            S, dS = response_gradient(fam.sens, t, self.z)
+            L = 1.0 / S - 1.0
+            dL = -dS / S[None] ** 2
+            dist = np.abs(L - c0) ** 2
+            k = int(np.argmin(dist))
+            out["margin"].append((dist[k] - r0**2) / r0**2)
+            out["margin_grad"].append(2.0 * (np.conj(L[k] - c0) * dL[:, k]).real / r0**2)
+        res = {k: np.array(v) for k, v in out.items()}
+        self._cache = {key: res}
+        return res
+
+    def nrpe(self, t: NDArray) -> tuple[NDArray, NDArray]:
+        """Per case ``300 sqrt(J)`` [%TP] and its gradient (c, p)."""
+        e = self.evaluate(t)
+        return e["nrpe"], e["nrpe_grad"]
+
+    def max_sensitivity_db(self, t: NDArray) -> NDArray:
+        """Per case ``max |S|`` on the grid [dB]."""
+        return np.array([20 * np.log10(np.max(np.abs(response_gradient(f.sens, t, self.z)[0])))
+                         for f in self.families])
+
+    # ------------------------------------------------------------------------- the search
+    def design(
+        self,
+        starts: Sequence[NDArray],
+        maxiter: int = 60,
+        progress: Callable[[int, float], None] | None = None,
+    ) -> H2DesignResult:
+        """SLSQP from every start; the best feasible result (module docstring)."""
+        t0 = time.perf_counter()
+        p = self.structure.parameters
+        nc = len(self.families)
+        worst = self.aggregate == "worst"
+        scale = np.maximum(np.abs(np.asarray(starts[0], float)), 1e-3 * np.max(np.abs(starts[0])))
+
+        def unpack(x: NDArray) -> NDArray:
+            return x[:p] * scale
+
+        def objective(x: NDArray) -> tuple[float, NDArray]:
+            grad = np.zeros(x.size)
+            if worst:
+                grad[p] = 1.0
+                return float(x[p]), grad
+            e = self.evaluate(unpack(x))
+            if not np.all(np.isfinite(e["nrpe"])):
+                return 1e3, grad
+            grad[:p] = np.mean(e["nrpe_grad"], axis=0) * scale
+            return float(np.mean(e["nrpe"])), grad
+
+        def cons(x: NDArray) -> NDArray:
+            e = self.evaluate(unpack(x))
+            parts = [e["radius"] * 1e3, e["margin"]]
+            if worst:
+                parts.append(x[p] - np.where(np.isfinite(e["nrpe"]), e["nrpe"], 1e3))
+            return np.concatenate(parts)
+
+        def cons_jac(x: NDArray) -> NDArray:
+            e = self.evaluate(unpack(x))
+            jac = np.vstack([e["radius_grad"] * 1e3, e["margin_grad"]]) * scale[None, :]
+            if worst:
+                jac = np.vstack([jac, -e["nrpe_grad"] * scale[None, :]])
+                last = np.concatenate([np.zeros(2 * nc), np.ones(nc)])
+                jac = np.hstack([jac, last[:, None]])
+            return jac
+
+        best: tuple[float, NDArray] | None = None
+        records = []
+        for i, s in enumerate(starts):
+            x0 = np.asarray(s, float) / scale
+            if worst:
+                x0 = np.concatenate([x0, [float(np.max(self.nrpe(unpack(x0))[0])) + 1e-3]])
+            res = minimize(objective, x0, jac=True, method="SLSQP",
+                           constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                           options={"maxiter": maxiter, "ftol": 1e-7})
+            t = unpack(res.x)
+            v = self.nrpe(t)[0]
+            feasible = bool(np.all(cons(res.x)[: 2 * nc] >= -1e-6)) and bool(np.all(np.isfinite(v)))
+            figure = float(np.max(v) if worst else np.mean(v))
+            records.append({"start": i, "objective": figure, "success": bool(res.success),
+                            "feasible": feasible, "message": str(res.message),
+                            "iterations": int(res.nit)})
+            if progress is not None:
+                progress(i, figure)
+            if feasible and (best is None or figure < best[0]):
+                best = (figure, t)
+        if best is None:
+            raise ValueError("no start reached a design stable on every case with the margins "
+                             "asked: relax the margins or give other starts")
+        t = best[1]
+        return H2DesignResult(
+            t,
+            structure_controller(self.structure, t),
+            self.nrpe(t)[0],
+            self.max_sensitivity_db(t),
+            self.evaluations,
+            self.gradient_evaluations,
+            time.perf_counter() - t0 + self.family_seconds,
+            records,
+        )
+
+
+class H2MultiModelConfig(BaseModel):
+    """``kind: h2-multimodel``: the designer of this module run on the plant set at design time.
+
+    ::
+
+        kind: h2-multimodel
+        order: 4                       # stage at Ts
+        start: {num: [...], den: [...]}  # default: the benchmark's example PID
+        notch: true                    # the benchmark's notch stage at Ts/2 behind it
+        gain_margin_db: 5.0            # on every case
+        phase_margin_deg: 30.0
+        aggregate: mean                # or worst
+        maxiter: 60                    # SLSQP iterations
+
+    The disturbance models are the benchmark's (the design sees no experiment).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    kind: str = Field(pattern="^h2-multimodel$")
+    name: str = "h2-multimodel"
+    description: str = ""
+    order: int = Field(4, ge=1, le=12, description="order of the stage at Ts")
+    start: dict[str, list[float]] | None = Field(
+        None, description="start of the stage at Ts: {num: [...], den: [...]} in z"
+    )
+    notch: bool = Field(True, description="the benchmark's notch stage at Ts/2 behind it")
+    gain_margin_db: float = Field(5.0, ge=0.0, le=20.0)
+    phase_margin_deg: float = Field(30.0, ge=0.0, le=89.0)
+    aggregate: str = Field("mean", pattern="^(mean|worst)$")
+    maxiter: int = Field(60, ge=1, le=2000)
+
+
+def design(cfg: H2MultiModelConfig, plants: PlantSet) -> Controller:
+    """Run :class:`MultiModelH2` over every case of ``plants`` (``kind: h2-multimodel``).
+
+    Raises
+    ------
+    DesignError
+        When no stable design meets the margins, or the start is not a proper transfer function.
+    """
+    timing = plants.timing
+    num = cfg.start["num"] if cfg.start else list(NSS_DEMO_PID_NUM)
+    den = cfg.start["den"] if cfg.start else list(NSS_DEMO_PID_DEN)
+    stage2 = benchmark_notch_stage() if cfg.notch else None
+    structure = Structure(cfg.order, None if stage2 is None else tuple(stage2), 2,
+                          timing.sample_time)
+    try:
+        t0 = stage1_parameters(num, den, cfg.order)
+        designer = MultiModelH2(list(plants), structure, timing,
+                                noise_model(DisturbanceSpec(), timing), cfg.gain_margin_db,
+                                cfg.phase_margin_deg, cfg.aggregate)
+        res = designer.design([t0], maxiter=cfg.maxiter)
+    except ValueError as exc:
+        raise DesignError(f"h2-multimodel design '{cfg.name}': {exc}") from None
+    info = {"description": cfg.description, "parameters": [float(x) for x in res.parameters],
+            "predicted_nrpe_3sigma_mean": float(np.mean(res.nrpe_3sigma)),
+            "evaluations": res.evaluations, "gradient_evaluations": res.gradient_evaluations,
+            "seconds": res.seconds}
+    ctrl = res.controller
+    return Controller(ctrl.A, ctrl.B, ctrl.C, ctrl.D, ctrl.sample_time, ctrl.hold, cfg.name,
+                      "h2-multimodel", info)

@@ -1,0 +1,118 @@
+"""The multi-model H2 designer (issue 22): the affine loop families are exact, the analytic
+gradients (adjoint Lyapunov equation, response, spectral radius) match finite differences, the
+margin disc gives the margins, and a short design on three cases meets them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hddbench.config import load_experiment
+from hddbench.controllers.baseline import (
+    NSS_DEMO_PID_DEN,
+    NSS_DEMO_PID_NUM,
+    benchmark_notch_stage,
+)
+from hddbench.core.h2_gradient import h2_cost_gradient, radius_gradient, response_gradient
+from hddbench.core.loop import close_loop
+from hddbench.problems.nss_tf.h2_design import (
+    MultiModelH2,
+    Structure,
+    case_family,
+    margin_disc,
+    stage1_parameters,
+    structure_controller,
+)
+from hddbench.problems.nss_tf.predict import _augmented, noise_model
+from hddbench.tasks.tune.evaluate import loop_margins
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+@pytest.fixture(scope="module")
+def setup():
+    cfg = load_experiment(CONFIGS / "experiments" / "nss-v1-demo.yaml")
+    timing = cfg.plants.timing
+    noise = noise_model(cfg.disturbances.to_spec(), timing)
+    structure = Structure(3, tuple(benchmark_notch_stage()), 2, timing.sample_time)
+    t0 = stage1_parameters(NSS_DEMO_PID_NUM, NSS_DEMO_PID_DEN, 3)
+    fam = case_family(cfg.plants[4], structure, timing, noise)
+    return cfg, timing, noise, structure, t0, fam
+
+
+def test_start_is_the_demo_controller(setup):
+    cfg, timing, _, structure, t0, _ = setup
+    from hddbench.problems.nss_tf.run import design_controller
+
+    demo = design_controller(cfg.controller, cfg.plants)
+    ours = structure_controller(structure, t0)
+    f = np.array([100.0, 1000.0, 5000.0, 9000.0])
+    z = np.exp(2j * np.pi * f * timing.sample_time)
+
+    def stage1(c, zz):  # the first hold row's response of each: same transfer function at Ts
+        return [complex(c.C[0] @ np.linalg.solve(x * np.eye(c.order) - c.A, c.B[:, 0])
+                        + c.D[0, 0]) for x in zz]
+
+    assert np.allclose(stage1(ours, z), stage1(demo, z), rtol=1e-10)
+
+
+def test_family_is_exactly_affine(setup):
+    cfg, timing, noise, structure, t0, fam = setup
+    t = t0 * (1 + 0.05 * np.random.default_rng(3).standard_normal(t0.size))
+    A, B, C, D = fam.cost.at(t)
+    loop = close_loop(cfg.plants[4], structure_controller(structure, t), timing, 1)
+    A2, B2, C2, D2 = _augmented(loop, noise, np.array([0], np.intp))
+    for x, y in ((A, A2), (B, B2[:, :-1]), (C, C2), (D, D2[:, :-1])):
+        assert np.max(np.abs(x - y)) <= 1e-11 * np.max(np.abs(y))
+
+
+def test_cost_gradient_matches_finite_differences(setup):
+    *_, t0, fam = setup
+    J, g = h2_cost_gradient(fam.cost, t0)
+    for i in range(t0.size):
+        h = 1e-6 * max(abs(t0[i]), 1e-2)
+        tp, tm = t0.copy(), t0.copy()
+        tp[i] += h
+        tm[i] -= h
+        fd = (h2_cost_gradient(fam.cost, tp)[0] - h2_cost_gradient(fam.cost, tm)[0]) / (2 * h)
+        assert g[i] == pytest.approx(fd, rel=1e-5, abs=1e-9 * J / h)
+
+
+def test_response_and_radius_gradients_match_finite_differences(setup):
+    *_, t0, fam = setup
+    z = np.exp(2j * np.pi * np.array([0.01, 0.05, 0.2, 0.45]))
+    h, dh = response_gradient(fam.sens, t0, z)
+    r, dr = radius_gradient(fam.loop, t0)
+    for i in range(t0.size):
+        e = 1e-7 * max(abs(t0[i]), 1e-2)
+        tp, tm = t0.copy(), t0.copy()
+        tp[i] += e
+        tm[i] -= e
+        fd = (response_gradient(fam.sens, tp, z)[0] - response_gradient(fam.sens, tm, z)[0])
+        assert np.allclose(dh[i], fd / (2 * e), rtol=1e-5, atol=1e-8 * np.max(np.abs(h)) / e)
+        fr = (radius_gradient(fam.loop, tp)[0] - radius_gradient(fam.loop, tm)[0]) / (2 * e)
+        assert dr[i] == pytest.approx(fr, rel=1e-4, abs=1e-9 / e)
+
+
+def test_margin_disc_holds_the_forbidden_points():
+    c, r = margin_disc(5.0, 30.0)
+    a = 10 ** (-5 / 20)
+    for point in (-a, -1 / a, np.exp(1j * np.pi * 150 / 180), np.exp(1j * np.pi * 210 / 180)):
+        assert abs(point - c) <= r + 1e-12
+
+
+@pytest.mark.slow
+def test_short_design_meets_the_margins(setup):
+    cfg, timing, noise, structure, t0, _ = setup
+    plants = [cfg.plants[i] for i in (0, 9, 27)]
+    designer = MultiModelH2(plants, structure, timing, noise, 5.0, 30.0, grid_points=300)
+    start_mean = float(np.mean(designer.nrpe(t0)[0]))
+    res = designer.design([t0], maxiter=15)
+    assert res.evaluations == res.gradient_evaluations > 1
+    for p in plants:
+        m = loop_margins(close_loop(p, res.controller, timing, 1), timing.sample_time)
+        assert m["gain_margin_db"] >= 5.0 - 0.05 and m["phase_margin_deg"] >= 30.0 - 0.5
+    assert np.all(np.isfinite(res.nrpe_3sigma))
+    assert start_mean > 7.5 and np.mean(res.nrpe_3sigma) < 9.5
