@@ -722,9 +722,32 @@ def tune(
     out: Path | None = typer.Option(None, "--out", help="folder (default results/<name>-tuned)"),
     force: bool = typer.Option(False, "--force", help="replace an existing folder"),
     report: bool = typer.Option(True, "--report/--no-report", help="the verified run's report"),
+    method: str = typer.Option(
+        "search", "--method",
+        help="search (the keys given by --vary) | gradient (the multi-model H2 designer)",
+    ),
+    order: int = typer.Option(4, "--order", min=1, max=12, help="gradient: order at Ts"),
+    gain_margin: float = typer.Option(5.0, "--gain-margin", help="gradient: worst Gm [dB]"),
+    phase_margin: float = typer.Option(30.0, "--phase-margin", help="gradient: worst Pm [deg]"),
+    maxiter: int = typer.Option(60, "--maxiter", min=1, help="gradient: SLSQP iterations"),
 ) -> None:
-    """Tune numeric controller keys on the predictor under constraints; verify by simulation."""
+    """Tune numeric controller keys on the predictor under constraints; verify by simulation.
+
+    ``--method gradient`` runs the multi-model H2 designer instead (analytic gradients)."""
     from .tasks.tune.command import run_tune_command
+
+    if method == "gradient":
+        from .tasks.tune.gradient import run_gradient_tune
+
+        run_gradient_tune(experiment, order=order, gain_margin_db=gain_margin,
+                          phase_margin_deg=phase_margin,
+                          aggregate=objective.partition(":")[2] or "mean", maxiter=maxiter,
+                          out=out, force=force, console=console)
+        return
+    if method != "search":
+        from .errors import ConfigError
+
+        raise ConfigError(f"--method is search or gradient, got '{method}'", "--method")
 
     run_tune_command(experiment, vary, objective, constraint, budget=budget, seed=seed,
                      revolutions=revolutions, seeds=seeds,

@@ -1,0 +1,50 @@
+"""Speed of the minimum-variance limit against a simulation of the same cases, same process.
+
+``hddbench limit`` on the 30 nss-v1 cases: one hold structure (Ts/2, NRPE cost only: one
+filter and one control Riccati equation per case), and the full table (holds 1, 2, 4, both
+costs); the baseline is ``hddbench simulate`` of the demo (``analyse=False``, 1000 revolutions,
+one seed) on the same cases.  Minimum of several repeats (the machine is shared); one BLAS
+thread, as the CLI.  Run: ``python benchmarks/bench_limit.py [--repeats N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from threadpoolctl import threadpool_limits
+
+from hddbench.config import load_experiment
+from hddbench.problems.nss_tf.limit import limit_experiment
+from hddbench.problems.nss_tf.run import run_experiment
+
+DEMO = Path(__file__).resolve().parents[1] / "configs" / "experiments" / "nss-v1-demo.yaml"
+
+
+def _best(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    cfg = load_experiment(DEMO)
+    with threadpool_limits(limits=1, user_api="blas"):
+        one = _best(lambda: limit_experiment(cfg, (2,), intersample=False), args.repeats)
+        full = _best(lambda: limit_experiment(cfg), args.repeats)
+        sim = _best(lambda: run_experiment(cfg, analyse=False), args.repeats)
+    print(f"limit, 30 cases, Ts/2 hold, NRPE cost:      {one:7.3f} s")
+    print(f"limit, 30 cases, holds 1/2/4, both costs:   {full:7.3f} s")
+    print(f"simulate (demo, 30 cases x 1000 rev):      {sim:7.3f} s  "
+          f"(ratio simulate / limit {sim / one:.2f}, {sim / full:.2f})")
+
+
+if __name__ == "__main__":
+    main()
