@@ -217,7 +217,7 @@ def predict(
     if ctrl is not None:
         _print_budget(pred.metrics, cfg.name)
     if budget_plot is not None:
-        from .problems.nss_tf.budget import write_budget_plot
+        from .problems.nss_tf.budget_plot import write_budget_plot
 
         assert ctrl is not None
         write_budget_plot(budget_plot, cfg, ctrl, pred)

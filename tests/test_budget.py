@@ -16,7 +16,8 @@ from hddbench.config import load_experiment
 from hddbench.core.controller import HoldSchedule
 from hddbench.core.loop import close_loop
 from hddbench.problems.nss_common.disturbances import SOURCES
-from hddbench.problems.nss_tf.budget import cumulative_spectrum, source_budget
+from hddbench.problems.nss_tf.budget import source_budget
+from hddbench.problems.nss_tf.budget_plot import cumulative_spectrum
 from hddbench.problems.nss_tf.limit import case_limit, limit_controller
 from hddbench.problems.nss_tf.predict import (
     evaluation_window,
@@ -140,3 +141,18 @@ def test_cli_budget_table_and_plot(tmp_path):
     assert res.exit_code == 0, res.output
     assert "budget" in res.output and "limit" in res.output and "torque" in res.output
     assert png.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_report_has_the_budget_and_the_distance(tmp_path):
+    out = tmp_path / "run"
+    res = runner.invoke(app, ["simulate", str(DEMO), "--cases", "0,9", "--revolutions", "40",
+                              "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    record = __import__("json").loads((out / "budget.json").read_text())
+    assert [c["label"] for c in record["cases"]] == ["m01 k+0%", "m10 k+0%"]
+    for c in record["cases"]:
+        assert c["limit_ratio"] == pytest.approx(c["nrpe_3sigma"] / c["nrpe_limit_3sigma"])
+    md = (out / "report.md").read_text()
+    assert "## PES budget (predicted) and distance to the limit" in md
+    assert f"{record['summary']['limit_ratio']['mean']:.3f}" in md

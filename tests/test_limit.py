@@ -68,6 +68,19 @@ def test_reference_values_of_nss_v1_model_1(m01):
     assert m01[4].nrpe_3sigma > 4.5
 
 
+def test_two_holds_reach_the_one_step_prediction_error(demo, m01):
+    """From 2 hold segments on, the limit is the innovation variance of the PES (the filter
+    Riccati equation alone): nothing but what is unpredictable one sample ahead remains."""
+    cfg, timing, _, noise = demo
+    for r in (1, 2, 4):
+        plant = limit_plant(open_plant(cfg.plants[0], HoldSchedule.uniform(r), timing, 8), noise)
+        innovation = 300.0 * np.sqrt(h2_filter(plant).Psi[0, 0])
+        if r == 1:
+            assert m01[r].nrpe_3sigma > innovation * 1.1
+        else:
+            assert m01[r].nrpe_3sigma == pytest.approx(innovation, rel=1e-9)
+
+
 def test_rho_to_zero_converges(m01):
     for r in (1, 2, 4):
         vals = [v for _, v in m01[r].convergence]

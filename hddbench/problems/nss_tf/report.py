@@ -30,6 +30,7 @@ from ...core.analysis import RunAnalysis
 from ...core.metrics import METRICS, PERCENT_PER_TRACK
 from ...errors import ResultsError
 from ...results import REQUIRED_RUN_FILES, atomic_directory, read_json, read_run
+from .budget import BUDGET_FILE, budget_markdown
 
 __all__ = [
     "REPORT_FILES",
@@ -381,9 +382,11 @@ def _markdown(data: RunData, figs: list[tuple[str, str]]) -> str:
         "## Summary (stable cases)\n\n" + _summary(data),
         "## Margins and bandwidth (Ohno & Hara, Table I layout)\n\n" + _table_one(data),
         "## Figures\n\n" + "\n\n".join(f"![{cap}]({name})\n\n*{cap}.*" for name, cap in figs),
-        "## Per case\n\n" + _cases_table(data),
-        "## Definitions\n\n" + _DEFINITIONS,
     ]
+    if (data.folder / BUDGET_FILE).exists():
+        parts.append("## PES budget (predicted) and distance to the limit\n\n"
+                     + budget_markdown(read_json(data.folder / BUDGET_FILE)))
+    parts += ["## Per case\n\n" + _cases_table(data), "## Definitions\n\n" + _DEFINITIONS]
     return "\n\n".join(parts) + "\n"
 
 

@@ -28,6 +28,8 @@ from ...limits import KEEP_SIGNALS, RunSize, check_memory, estimate_run_memory, 
 from ...results import atomic_directory, now_iso, provenance, write_json
 from ..nss_common.disturbances import DisturbanceSequences, generate, load_replay
 from ..nss_common.plants import PlantSet, load_plant_set, nominal_index
+from .budget import BUDGET_FILE, budget_record
+from .predict import check_predictable
 from .streaming import evaluate_stream
 
 __all__ = [
@@ -375,6 +377,7 @@ def write_run(
         np.savez(tmp / "pes.npz", **pes_arrays(output))
         if output.analysis is not None:
             output.analysis.write(tmp)
+            _write_budget(tmp, output)
         if report is not None:
             report(tmp)
         write_json(
@@ -391,6 +394,17 @@ def write_run(
             ),
         )
     return out_dir
+
+
+def _write_budget(folder: Path, output: RunOutput) -> None:
+    """``budget.json``: the predicted PES budget and the distance to the limit (for the report),
+    when the predictor has a model of the experiment (generated NSS disturbances)."""
+    cfg = output.config
+    try:
+        check_predictable(cfg, "the budget")
+    except ConfigError:
+        return
+    write_json(folder / BUDGET_FILE, budget_record(cfg, output.controller))
 
 
 class _CallableModule(types.ModuleType):
