@@ -16,8 +16,10 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .cells import cell
+from .cells import UNSTABLE, cell, stable_cell, unstable_headline
 from .errors import ConfigError
+from .run_html import run_html
+from .tables import Column, DataTable
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import ControllerSpec, RunConfig
@@ -36,6 +38,7 @@ __all__ = [
     "load_plant_set",
     "controller_record",
     "metrics_table",
+    "metrics_data",
     "TABLE_COLUMNS",
 ]
 
@@ -164,6 +167,7 @@ class Run:
 
     def __init__(self, output: RunOutput):
         self._output = output
+        self._folder: Path | None = None  # where save() last wrote the run folder
 
     # ----------------------------------------------------------------------------- data
     @property
@@ -233,7 +237,17 @@ class Run:
             f"{name} mean / worst {fig} {unit}>"
         )
 
+    @property
+    def folder(self) -> Path | None:
+        """The run folder :meth:`save` wrote (``None`` until then)."""
+        return self._folder
+
     # ----------------------------------------------------------------------------- views
+    def _repr_html_(self) -> str:
+        """The notebook view: stability first, the mean / worst / worst-case table, the folder."""
+        m = self._output.metrics
+        return run_html(m, self._title(), table_columns(m), _fmt, self._folder)
+
     def table(self, title: str | None = None, width: int = 100) -> str:
         """The CLI's table (cases, mean, worst; every figure in %TP) as plain text.
 
@@ -333,7 +347,8 @@ class Run:
             write_report(tmp, out)
 
         want = have if report is None else report
-        return write_run(out, Path(folder), force=force, report=writer if want else None)
+        self._folder = write_run(out, Path(folder), force=force, report=writer if want else None)
+        return self._folder
 
 
 def metrics_table(
@@ -353,29 +368,65 @@ def metrics_table(
     Returns
     -------
     rich.table.Table
-        The table ``hddbench simulate`` prints and :meth:`Run.table` renders as text.
+        The table ``hddbench simulate`` prints and :meth:`Run.table` renders as text; an
+        unstable case reads ``UNSTABLE`` (in red).
     """
-    from rich.table import Table
+    return metrics_data(metrics, title, columns).rich()
 
-    figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
-    shown = (TABLE_COLUMNS if figures is None
-             else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures])
+
+def metrics_data(
+    metrics: dict[str, Any], title: str, columns: Sequence[str] | None = None
+) -> DataTable:
+    """The table of :func:`metrics_table` as data (for ``--format csv|json|md``).
+
+    Parameters
+    ----------
+    metrics : dict
+        What ``metrics.json`` holds.
+    title : str
+        Table title.
+    columns : sequence of str, optional
+        Which of the figures to show (default all).
+
+    Returns
+    -------
+    hddbench.tables.DataTable
+        Rows: every case (``case``, ``stable``, the figures), then ``mean`` and ``worst`` over
+        the stable cases (their ``stable`` cell counts them, e.g. ``15/30``).  ``lead`` is
+        :func:`hddbench.cells.unstable_headline` when a case is unstable, a note lists those
+        cases.
+    """
+    figures = metrics.get("figures")
+    shown = table_columns(metrics)
     if columns is not None:
         shown = [(k, h) for k, h in shown if k in columns]
     caption = "all figures in %TP" if figures is None else None
-    t = Table(title=title, caption=caption)
-    t.add_column("case")
-    t.add_column("stable")
-    for _, head in shown:
-        t.add_column(head, justify="right")
     cols = [k for k, _ in shown]
-    for c in metrics["cases"]:
-        t.add_row(c["label"], _fmt(c["stable"]), *(_fmt(c.get(k)) for k in cols))
     s = metrics["summary"]
-    t.add_section()
-    t.add_row("mean", "", *(_fmt(s["mean"].get(k)) for k in cols))
-    t.add_row("worst", "", *(_fmt(s["worst"].get(k)) for k in cols))
+    n_cases = len(metrics["cases"])
+    n_bad = len(s.get("unstable_cases") or [])
+    t = DataTable(title, [Column("case", "case", right=False),
+                          Column("stable", "stable", right=False, show=stable_cell),
+                          *(Column(k, h, show=_fmt) for k, h in shown)], caption=caption)
+    for c in metrics["cases"]:
+        t.add([c["label"], c["stable"], *(c.get(k) for k in cols)],
+              style="red" if c["stable"] is False else None)
+    t.sections.add(len(t.rows))
+    over = f"{n_cases - n_bad}/{n_cases}"
+    t.add(["mean", over, *(s["mean"].get(k) for k in cols)])
+    t.add(["worst", over, *(s["worst"].get(k) for k in cols)])
+    t.lead = unstable_headline(n_bad, n_cases)
+    if n_bad:
+        t.notes.append(f"{UNSTABLE}: " + ", ".join(s["unstable_cases"]))
     return t
+
+
+def table_columns(metrics: dict[str, Any]) -> list[tuple[str, str]]:
+    """(key, header) of the figures a run's table shows: the NSS figures, or a problem's own."""
+    figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
+    if figures is None:
+        return list(TABLE_COLUMNS)
+    return [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures]
 
 
 def _fmt(v: Any, digits: int = 3) -> str:
@@ -588,8 +639,8 @@ def limit(
 
     Per case and hold structure, the smallest NRPE 3sigma any linear causal controller with
     the experiment's sampling, delay and that many uniform hold segments reaches, and (with
-    ``intersample``) the smallest intersample position 3sigma (:mod:`hddbench.problems.nss_tf.
-    limit`).
+    ``intersample``) the smallest intersample position 3sigma
+    (:mod:`hddbench.problems.nss_tf.limit`).
 
     Parameters
     ----------

@@ -429,19 +429,28 @@ class FigureCheck:
         return f"case '{self.case}'" if self.scope == "case" else f"{self.scope} over cases"
 
     def describe(self) -> str:
-        """One line: metric, where, values, change and the allowed change."""
-        head = f"{self.metric} [{self.unit}, {self.better} is better] on {self.where}: "
+        """One line: metric, where, values, change and the allowed change (a figure in
+        seconds, the delay margin, shown in µs as every report shows it)."""
+        scale, unit = (1e6, "µs") if self.unit == "s" else (1.0, self.unit)
+        head = f"{self.metric} [{unit}, {self.better} is better] on {self.where}: "
         if self.baseline is None or self.run is None:
             side = "the run" if self.run is None else "the baseline"
             value = self.baseline if self.run is None else self.run
+            assert value is not None
             if self.status == "undefined":
-                return head + f"{value:.6g} on one side, undefined (None) in {side}: cannot judge"
-            return head + f"{value:.6g} on one side, undefined (None, the worst) in {side}"
+                return head + (f"{value * scale:.6g} on one side, undefined (None) in {side}: "
+                               "cannot judge")
+            return head + f"{value * scale:.6g} on one side, undefined (None, the worst) in {side}"
         rel = self.relative_change
         pct = f" ({100 * rel:+.2f} %)" if rel is not None else ""
+        assert self.allowed is not None
         return head + (
-            f"{self.baseline:.6g} -> {self.run:.6g}{pct}, allowed change {self.allowed:.3g}"
+            f"{self.baseline * scale:.6g} -> {self.run * scale:.6g}{pct}, allowed change "
+            f"{self.allowed * scale:.3g}"
         )
+
+
+_DESIGN_WORDS = {"regressed": "worse", "improved": "better", "unstable": "unstable (worse)"}
 
 
 @dataclass(frozen=True)
@@ -456,6 +465,14 @@ class Comparison:
     undecided: tuple[str, ...]
     notes: tuple[str, ...]
     case_status: Mapping[str, str]
+    against_design: bool = False  # a run of another config judged as a changed design
+
+    def verdict(self, status: str) -> str:
+        """A figure's or case's status as shown: for a changed design ``worse`` / ``better``
+        instead of ``regressed`` / ``improved``."""
+        if not self.against_design:
+            return status
+        return _DESIGN_WORDS.get(status, status)
 
     @property
     def regressed(self) -> bool:
@@ -524,14 +541,23 @@ def _common_metrics(
 
 
 def compare(
-    current: dict[str, Any], baseline: dict[str, Any], tolerances: Tolerances | None = None
+    current: dict[str, Any], baseline: dict[str, Any], tolerances: Tolerances | None = None,
+    *, against_design: bool = False,
 ) -> Comparison:
     """Judge a run's :func:`snapshot` against a baseline (module docstring).
+
+    Parameters
+    ----------
+    against_design : bool
+        Judge a run of another config (a changed design) against the baseline figure by
+        figure, as better / worse / same within each figure's tolerance, instead of refusing
+        it; the cases must still be the same.
 
     Raises
     ------
     ResultsError
-        The two cannot be compared (another api_version, config hash, cases or metrics).
+        The two cannot be compared (another api_version, config hash without
+        ``against_design``, cases or metrics).
     """
     tolerances = tolerances or Tolerances()
     for what, rec in (("run", current), ("baseline", baseline)):
@@ -540,11 +566,13 @@ def compare(
                 f"the {what} was written with results api_version {rec.get('api_version')}; "
                 f"this hddbench compares api_version {API_VERSION} only"
             )
-    if current["config_hash"] != baseline["config_hash"]:
+    design_change = current["config_hash"] != baseline["config_hash"]
+    if design_change and not against_design:
         raise ResultsError(
             f"config changed since the baseline (run config hash {current['config_hash']}, "
-            f"baseline {baseline['config_hash']}): results of different configs are never "
-            "compared; re-baseline deliberately with --update if the change is intended"
+            f"baseline {baseline['config_hash']}): the regression gate compares a config with "
+            "its own baseline only; to judge the changed design against it figure by figure "
+            "add --against-design, or re-baseline deliberately with --update"
         )
     cur_labels = [c["label"] for c in current["cases"]]
     base_labels = [c["label"] for c in baseline["cases"]]
@@ -561,6 +589,12 @@ def compare(
             f"in the baseline; {detail})"
         )
     notes: list[str] = []
+    if design_change:
+        notes.append(
+            f"a changed design (run config {current['config_hash']}, baseline config "
+            f"{baseline['config_hash']}): each figure is judged better / worse / same than the "
+            "baseline's within its tolerance"
+        )
     regressions: list[str] = []
     names = _common_metrics(current, baseline, notes)
     figures: list[FigureCheck] = []
@@ -629,6 +663,7 @@ def compare(
         undecided=tuple(f.describe() for f in figures if f.status == "undefined"),
         notes=tuple(notes),
         case_status=case_status,
+        against_design=design_change,
     )
 
 
@@ -675,11 +710,13 @@ def check_run(
     *,
     update: bool = False,
     baselines_dir: Path = DEFAULT_BASELINES,
+    against_design: bool = False,
 ) -> CheckOutcome:
     """Judge a run folder against a baseline (default ``<baselines_dir>/<experiment>.json``).
 
     With ``update``, the baseline is rewritten from the run (and the comparison with the old
-    baseline, when it is comparable, is returned for the record).
+    baseline, when it is comparable, is returned for the record).  With ``against_design`` a
+    run of another config is judged figure by figure (:func:`compare`).
 
     Raises
     ------
@@ -690,7 +727,8 @@ def check_run(
     path = _baseline_path(baseline, current.get("experiment"), baselines_dir)
     if not update:
         return CheckOutcome(
-            current.get("experiment"), path, compare(current, read_baseline(path), tolerances)
+            current.get("experiment"), path,
+            compare(current, read_baseline(path), tolerances, against_design=against_design),
         )
     comparison = None
     if path.exists():
