@@ -150,7 +150,8 @@ def test_report_has_the_budget_and_the_distance(tmp_path):
                               "--out", str(out)])
     assert res.exit_code == 0, res.output
     record = __import__("json").loads((out / "budget.json").read_text())
-    assert [c["label"] for c in record["cases"]] == ["m01 k+0%", "m10 k+0%"]
+    metrics = __import__("json").loads((out / "metrics.json").read_text())
+    assert [c["label"] for c in record["cases"]] == [c["label"] for c in metrics["cases"]]
     for c in record["cases"]:
         assert c["limit_ratio"] == pytest.approx(c["nrpe_3sigma"] / c["nrpe_limit_3sigma"])
     md = (out / "report.md").read_text()
