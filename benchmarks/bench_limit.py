@@ -10,7 +10,7 @@ thread, as the CLI.  Run: ``python benchmarks/bench_limit.py [--repeats N]``.
 from __future__ import annotations
 
 import argparse
-import time
+import sys
 from pathlib import Path
 
 from threadpoolctl import threadpool_limits
@@ -19,16 +19,10 @@ from hddbench.config import load_experiment
 from hddbench.problems.nss_tf.limit import limit_experiment
 from hddbench.problems.nss_tf.run import run_experiment
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_predict import best  # noqa: E402  (the same min-of-repeats timer)
+
 DEMO = Path(__file__).resolve().parents[1] / "configs" / "experiments" / "nss-v1-demo.yaml"
-
-
-def _best(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
@@ -37,9 +31,9 @@ def main() -> None:
     args = ap.parse_args()
     cfg = load_experiment(DEMO)
     with threadpool_limits(limits=1, user_api="blas"):
-        one = _best(lambda: limit_experiment(cfg, (2,), intersample=False), args.repeats)
-        full = _best(lambda: limit_experiment(cfg), args.repeats)
-        sim = _best(lambda: run_experiment(cfg, analyse=False), args.repeats)
+        one = best(lambda: limit_experiment(cfg, (2,), intersample=False), args.repeats)
+        full = best(lambda: limit_experiment(cfg), args.repeats)
+        sim = best(lambda: run_experiment(cfg, analyse=False), args.repeats)
     print(f"limit, 30 cases, Ts/2 hold, NRPE cost:      {one:7.3f} s")
     print(f"limit, 30 cases, holds 1/2/4, both costs:   {full:7.3f} s")
     print(f"simulate (demo, 30 cases x 1000 rev):      {sim:7.3f} s  "
