@@ -302,7 +302,7 @@ def predict(
     if ctrl is not None:
         _print_budget(pred.metrics, cfg.name)
     if budget_plot is not None:
-        from .problems.nss_tf.budget import write_budget_plot
+        from .problems.nss_tf.budget_plot import write_budget_plot
 
         assert ctrl is not None
         write_budget_plot(budget_plot, cfg, ctrl, pred)
@@ -887,9 +887,32 @@ def tune(
         None, "--max-memory", help="refuse a search whose verifying runs are estimated above "
         "this (e.g. 4GiB; default: half the RAM)"
     ),
+    method: str = typer.Option(
+        "search", "--method",
+        help="search (the keys given by --vary) | gradient (the multi-model H2 designer)",
+    ),
+    order: int = typer.Option(4, "--order", min=1, max=12, help="gradient: order at Ts"),
+    gain_margin: float = typer.Option(5.0, "--gain-margin", help="gradient: worst Gm [dB]"),
+    phase_margin: float = typer.Option(30.0, "--phase-margin", help="gradient: worst Pm [deg]"),
+    maxiter: int = typer.Option(60, "--maxiter", min=1, help="gradient: SLSQP iterations"),
 ) -> None:
-    """Tune numeric controller keys on the predictor under constraints; verify by simulation."""
+    """Tune numeric controller keys on the predictor under constraints; verify by simulation.
+
+    ``--method gradient`` runs the multi-model H2 designer instead (analytic gradients)."""
     from .tasks.tune.command import run_tune_command
+
+    if method == "gradient":
+        from .tasks.tune.gradient import run_gradient_tune
+
+        run_gradient_tune(experiment, order=order, gain_margin_db=gain_margin,
+                          phase_margin_deg=phase_margin,
+                          aggregate=objective.partition(":")[2] or "mean", maxiter=maxiter,
+                          out=out, force=force, console=console)
+        return
+    if method != "search":
+        from .errors import ConfigError
+
+        raise ConfigError(f"--method is search or gradient, got '{method}'", "--method")
 
     run_tune_command(experiment, vary, objective, constraint, budget=budget, seed=seed,
                      revolutions=revolutions, seeds=seeds,
