@@ -28,6 +28,8 @@ from ...limits import KEEP_SIGNALS, RunSize, check_memory, estimate_run_memory, 
 from ...results import atomic_directory, now_iso, provenance, write_json
 from ..nss_common.disturbances import DisturbanceSequences, generate, load_replay
 from ..nss_common.plants import PlantSet, load_plant_set, nominal_index
+from .budget import BUDGET_FILE, budget_record
+from .predict import check_predictable
 from .streaming import evaluate_stream
 
 __all__ = [
@@ -219,7 +221,7 @@ def run_experiment(
         raise ConfigError(f"unknown signals '{keep}' (allowed: {', '.join(KEEP_SIGNALS)})",
                           "--signals")
     if cfg.plants.problem != "nss":
-        return _run_problem(cfg, controller, progress, keep_control, analyse)
+        return _run_problem(cfg, controller, progress, keep_control, analyse, max_memory)
     started = now_iso()
     t0 = time.perf_counter()
     plants = cfg.plants
@@ -244,6 +246,7 @@ def run_experiment(
     size = run_size(cfg, loops=loops, controller=ctrl, **sizing)  # type: ignore[arg-type]
     estimate = estimate_run_memory(size)
     check_memory(estimate, limit)
+    assert estimate.plan is not None
     nominal = nominal_index(plants)
     ev = evaluate_stream(
         loops,
@@ -287,6 +290,7 @@ def _run_problem(
     progress: Callable[[int, int], None] | None,
     keep_control: bool,
     analyse: bool,
+    max_memory: int | str | None = None,
 ) -> RunOutput:
     """:func:`run_experiment` for a plant set of another problem (hddbench.problems)."""
     import importlib
@@ -295,7 +299,8 @@ def _run_problem(
 
     mod = importlib.import_module(PROBLEMS[cfg.plants.problem] + ".run")
     out: RunOutput = mod.run_problem(
-        cfg, controller=controller, progress=progress, keep_control=keep_control, analyse=analyse
+        cfg, controller=controller, progress=progress, keep_control=keep_control, analyse=analyse,
+        max_memory=max_memory,
     )
     return out
 
@@ -375,6 +380,7 @@ def write_run(
         np.savez(tmp / "pes.npz", **pes_arrays(output))
         if output.analysis is not None:
             output.analysis.write(tmp)
+            _write_budget(tmp, output)
         if report is not None:
             report(tmp)
         write_json(
@@ -391,6 +397,17 @@ def write_run(
             ),
         )
     return out_dir
+
+
+def _write_budget(folder: Path, output: RunOutput) -> None:
+    """``budget.json``: the predicted PES budget and the distance to the limit (for the report),
+    when the predictor has a model of the experiment (generated NSS disturbances)."""
+    cfg = output.config
+    try:
+        check_predictable(cfg, "the budget")
+    except ConfigError:
+        return
+    write_json(folder / BUDGET_FILE, budget_record(cfg, output.controller))
 
 
 class _CallableModule(types.ModuleType):
