@@ -193,12 +193,16 @@ def predict(
     if cases:
         cfg = cfg.with_cases(cases)
     pred = predict_experiment(cfg, phases=phases)
+    if "figures" in pred.metrics:  # another problem's predictor: its own figures
+        how = "the expectation over seeds"
+    else:
+        how = "RRO phases " + (f"of seeds {pred.metrics['seeds']}" if phases == "seeds"
+                               else "random")
     print_metrics_table(
         pred.metrics,
-        f"{cfg.name}: predicted ({cfg.simulation.revolutions} revolutions, RRO phases "
-        f"{'of seeds ' + str(pred.metrics['seeds']) if phases == 'seeds' else 'random'}, "
+        f"{cfg.name}: predicted ({cfg.simulation.revolutions} revolutions, {how}, "
         f"{pred.elapsed_s * 1e3:.0f} ms)",
-        PREDICTED_METRICS,
+        pred.metrics.get("figures", PREDICTED_METRICS),
     )
     if json_out is not None:
         from .results import write_json
@@ -583,7 +587,8 @@ def tune(
     ),
     objective: str = typer.Option("nrpe_3sigma:mean", "--objective", help="METRIC[:mean|worst]"),
     constraint: list[str] = typer.Option(
-        [], "--constraint", help="METRIC[:worst|mean]>=X or <=X, e.g. gain_margin_db:worst>=3"
+        [], "--constraint",
+        help="METRIC[:worst|mean|each]>=X or <=X (X=ref: --reference), e.g. gain_margin_db:worst>=3"
     ),
     budget: int = typer.Option(200, "--budget", min=1, help="predictor evaluations"),
     revolutions: int | None = typer.Option(None, "--revolutions", min=1, help="override"),
@@ -593,12 +598,15 @@ def tune(
     out: Path | None = typer.Option(None, "--out", help="folder (default results/<name>-tuned)"),
     force: bool = typer.Option(False, "--force", help="replace an existing folder"),
     report: bool = typer.Option(True, "--report/--no-report", help="the verified run's report"),
+    reference: Path | None = typer.Option(
+        None, "--reference", help="run folder whose per-case values bound METRIC:each<=ref"
+    ),
 ) -> None:
     """Tune numeric controller keys on the predictor under constraints; verify by simulation."""
     from .tune.command import run_tune_command
 
     run_tune_command(experiment, vary, objective, constraint, budget=budget, seed=seed,
-                     revolutions=revolutions, seeds=seeds,
+                     revolutions=revolutions, seeds=seeds, reference=reference,
                      candidates=candidates, out=out, force=force, report=report,
                      console=console, err_console=err_console)
 

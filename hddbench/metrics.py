@@ -89,7 +89,17 @@ METRICS: dict[str, MetricInfo] = {
     "e_nrpe_3sigma": MetricInfo("%TW", "lower", "NRPE 3 sigma of the sampled error"),
     "e_rpe_pp": MetricInfo("%TW", "lower", "peak-to-peak RPE of the sampled error"),
     "e_3sigma": MetricInfo("%TW", "lower", "3 sigma of the sampled error"),
+    "ycp_3sigma": MetricInfo("nm", "lower", "3 sigma of the PZT stroke ycp on the fast grid "
+                             "(predicted)"),
 }
+# each path of a multi-actuator loop alone (hddbench.analysis.loop_transfer(path=...))
+for _path in ("vcm", "pzt"):
+    METRICS[f"{_path}_gain_margin_db"] = MetricInfo(
+        "dB", "higher", f"gain margin of the {_path.upper()} path's open loop alone")
+    METRICS[f"{_path}_phase_margin_deg"] = MetricInfo(
+        "deg", "higher", f"phase margin of the {_path.upper()} path's open loop alone")
+    METRICS[f"{_path}_crossover_hz"] = MetricInfo(
+        "Hz", "higher", f"lowest gain crossover of the {_path.upper()} path's open loop alone")
 PES_METRICS = ("nrpe_3sigma", "rpe_pp", "pes_3sigma", "tpe_pp")
 
 

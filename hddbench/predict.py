@@ -70,23 +70,32 @@ long simulation.  Unstable cases (spectral radius of F >= 1) get no figures, as 
 
 from __future__ import annotations
 
+import importlib
 import sys
 import time
 import types
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import block_diag, solve_discrete_lyapunov
+from scipy.linalg import block_diag
 
 from .disturbances import DisturbanceSpec, flutter_filter, rro_phases, rro_sequence
 from .errors import ConfigError
 from .loop import ClosedLoop
 from .metrics import PERCENT_PER_TRACK, evaluation_start
+from .problems import PROBLEMS
 from .timing import Timing
+from .window_statistics import (
+    Draws,
+    draws,
+    lyapunov_pair,
+    sampled_error_figures,
+    window_covariance,
+)
 
 __all__ = [
     "PREDICTED_METRICS",
@@ -100,6 +109,7 @@ __all__ = [
     "predict_loops",
     "predict_experiment",
     "check_predictable",
+    "problem_predictor",
     "Prediction",
 ]
 
@@ -107,7 +117,6 @@ PREDICTED_METRICS = ("nrpe_3sigma", "rpe_pp", "pes_3sigma", "position_3sigma")
 PHASES = ("seeds", "random")
 #: Draws of the random revolution mean (and of the phases for ``phases="random"``).
 DEFAULT_SAMPLES = 128
-_DRAW_SEED = 20240
 
 
 @dataclass(frozen=True)
@@ -374,34 +383,15 @@ def _schur_one(
     from .analysis import DiscreteResponse
 
     Bw = B[:, :nv]
-    P = solve_discrete_lyapunov(A, Bw @ Bw.T)
-    Q = solve_discrete_lyapunov(A, P)
+    P, Q = lyapunov_pair(A, Bw @ Bw.T)
     DD = np.einsum("ij,ij->i", D[:, :nv], D[:, :nv])
     var = []
     for a, b in spans:
-        Aa, Ab = np.linalg.matrix_power(A, a), np.linalg.matrix_power(A, b)
-        Pw = P - (Aa @ Q @ Aa.T - Ab @ Q @ Ab.T) / (b - a)
+        Pw = window_covariance(A, P, Q, a, b)
         var.append(np.einsum("ij,jk,ik->i", C, Pw, C) + DD)
     f = np.abs(np.angle(z)) / (2.0 * np.pi)  # cycles per sample (Ts = 1)
     h = DiscreteResponse(A, B, C, D, 1.0)(f)
     return var, h[0, :nv], h[:, nv]
-
-
-@dataclass(frozen=True)
-class _Draws:
-    """Common random numbers: unit white revolutions and uniform phases."""
-
-    white: NDArray[np.complex128]  # rfft of unit white revolutions, (M, N_s // 2 + 1)
-    phases: NDArray[np.float64]  # (M, h)
-
-
-@lru_cache(maxsize=4)
-def _draws(samples: int, sectors: int, harmonics: int) -> _Draws:
-    rng = np.random.default_rng(_DRAW_SEED)
-    return _Draws(
-        np.fft.rfft(rng.standard_normal((samples, sectors)), axis=1),
-        rng.uniform(0.0, 2.0 * np.pi, (samples, harmonics)),
-    )
 
 
 def _predict_group(
@@ -410,7 +400,7 @@ def _predict_group(
     rro: RroModel,
     window: Window,
     phases: str,
-    dr: _Draws,
+    dr: Draws,
 ) -> list[dict[str, Any]]:
     """Figures of stable loops of one order and output layout, batched (module docstring)."""
     ns, rd, N = window.sectors, window.revolutions, window.samples
@@ -434,9 +424,6 @@ def _predict_group(
         (vr, va), hp, hr = _schur_one(A[j], B[j], C[j], D[j], z, nv, spans)
         var_rev[j], var_all[j], h_pes[j], Hr[j] = vr, va, hp, hr
     phi_half = np.sum(np.abs(h_pes) ** 2, axis=1)  # (c, nq): PES spectrum of the white inputs
-    phi = np.concatenate([phi_half, phi_half[:, 1 : (ns + 1) // 2][:, ::-1]], axis=1)
-    V = phi.mean(axis=1) / rd
-    nrpe_var = rd / (rd - 1) * (var_rev[:, 0] - V)
     # 3. the periodic RRO response: the fixed sequence and cos/sin of each harmonic
     d_seq = np.fft.irfft(Hr * np.fft.rfft(rro.sequence), n=ns, axis=2)  # (c, 1 + g, N_s)
     nh = rro.amplitudes.size
@@ -453,26 +440,15 @@ def _predict_group(
     w = window.sector_counts
     # PES and position: random variance plus the periodic part's windowed spread
     d_pes = d[:, :, 0, :]
-    mean_pes = d_pes @ w / N
-    det_pes = (((d_pes - mean_pes[..., None]) ** 2) @ w) / (N - 1)
-    pes_var = (var_all[:, 0] * N / (N - 1))[:, None] + det_pes
+    sampled = sampled_error_figures(var_rev[:, 0], var_all[:, 0], phi_half, d_pes, w, N,
+                                    dr.white, phases != "seeds")
+    nrpe_var, pes_var = sampled["nrpe_var"], sampled["pes_var"]
     d_pos = d[:, :, 1:, :]
     npos = N * g
     mean_pos = np.einsum("csik,k->cs", d_pos, w) / npos
     det_pos = np.einsum("csik,k->cs", (d_pos - mean_pos[..., None, None]) ** 2, w) / (npos - 1)
     pos_var = (np.mean(var_all[:, 1:], axis=1) * npos / (npos - 1))[:, None] + det_pos
-    # RPEpp: periodic part plus the random revolution mean (circulant, spectrum phi / rd)
-    noise_rev = np.fft.irfft(
-        dr.white[None] * np.sqrt(np.maximum(phi_half, 0.0) / rd)[:, None], n=ns, axis=2
-    )  # (c, M, N_s)
-    if phases == "seeds":
-        rpe_pp = np.stack(
-            [np.ptp(d_pes[:, s, None, :] + noise_rev, axis=2).mean(axis=1)
-             for s in range(d_pes.shape[1])],
-            axis=1,
-        )
-    else:
-        rpe_pp = np.ptp(d_pes + noise_rev, axis=2)
+    rpe_pp = sampled["rpe_pp"]  # periodic part plus the random revolution mean
     scale = 3.0 * PERCENT_PER_TRACK
     per = {
         "rpe_pp": rpe_pp * PERCENT_PER_TRACK,
@@ -535,7 +511,7 @@ def predict_loops(
             "the evaluation needs at least 2 revolutions after t = 10 ms; got "
             f"{window.samples} samples"
         )
-    dr = _draws(samples, window.sectors, rro.amplitudes.size)
+    dr = draws(samples, window.sectors, rro.amplitudes.size)
     out: list[dict[str, Any] | None] = [None] * len(loops)
     groups: dict[tuple[int, int, int], list[int]] = {}
     for i, lp in enumerate(loops):
@@ -603,6 +579,9 @@ def check_predictable(cfg: Any, command: str) -> None:
         (recorded sequences have no noise model).
     """
     problem = getattr(cfg.plants, "problem", "nss")
+    if problem != "nss" and problem_predictor(problem) is not None:
+        problem_predictor(problem).check(cfg, command)
+        return
     if problem != "nss":
         raise ConfigError(
             f"{command} predicts the NSS track-following figures from their disturbance model; "
@@ -617,6 +596,18 @@ def check_predictable(cfg: Any, command: str) -> None:
             cfg.source,
             "disturbances",
         )
+
+def problem_predictor(problem: str) -> Any:
+    """The predictor of another benchmark problem (its ``predict`` module's ``PREDICTOR``), or
+    None when the problem has none (:data:`hddbench.problems.PROBLEMS`)."""
+    if problem not in PROBLEMS:
+        return None
+    try:
+        mod = importlib.import_module(PROBLEMS[problem] + ".predict")
+    except ModuleNotFoundError:
+        return None
+    return getattr(mod, "PREDICTOR", None)
+
 
 def predict_experiment(
     cfg: Any,
@@ -640,6 +631,11 @@ def predict_experiment(
     if phases not in PHASES:
         raise ConfigError(f"unknown phases '{phases}' (allowed: {', '.join(PHASES)})", "--phases")
     check_predictable(cfg, "predict")
+    problem = getattr(cfg.plants, "problem", "nss")
+    if problem != "nss":  # another problem's own predictor (hddbench.problems)
+        return problem_predictor(problem).predict(  # type: ignore[no-any-return]
+            cfg, controller=controller, loops=loops, phases=phases, samples=samples
+        )
     timing = cfg.plants.timing
     sim = cfg.simulation
     if loops is None:

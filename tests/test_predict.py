@@ -222,7 +222,10 @@ def test_cli_predict(tmp_path):
     assert "unknown phases 'foo'" in bad.output
 
 
-def test_other_problems_are_refused():
-    """The predictor models the NSS track-following problem only: IEEJ is refused in words."""
-    with pytest.raises(ConfigError, match="'ieej-ds' problem"):
-        pr.predict_experiment(load_experiment(EXPERIMENTS / "ieej-ds-example.yaml"))
+def test_other_problems_go_to_their_own_predictor():
+    """Another problem's experiment is predicted by that problem's predictor (IEEJ:
+    tests/test_ieej_predict.py); a problem without one has none."""
+    from hddbench.problems.ieej_ds.predict import PREDICTOR
+
+    assert pr.problem_predictor("ieej-ds") is PREDICTOR
+    assert pr.problem_predictor("no-such-problem") is None

@@ -30,7 +30,19 @@ gives each actuator its own stages instead of ``stage1``/``stage2``::
       vcm: {stage1: {A: ..., B: ..., C: ..., D: ...}, stage2: {rate_multiple: 2, sections: [...]}}
       pzt: {stage1: {...}, stage2: {...}}
 
-Every actuator reads the same error; the names must be the plant's inputs.
+Every actuator reads the same error; the names must be the plant's inputs.  Two forms make a
+multi-actuator design tunable by plain numbers (``hddbench tune --vary``):
+
+- ``gain`` of an actuator multiplies its stage 1 output (its path's loop gain; default 1);
+- a section may be a designed notch ``{notch: {f_hz, zeta_zero, zeta_pole}}`` at its stage's
+  rate (Tustin prewarped at ``f_hz``, :func:`hddbench.controllers.pid.notch_section`)::
+
+    pzt:
+      gain: 1.0
+      stage1: {A: ..., B: ..., C: ..., D: ...}
+      stage2:
+        rate_multiple: 2
+        sections: [{notch: {f_hz: 40200, zeta_zero: 0.02, zeta_pole: 0.3}}]
 """
 
 from __future__ import annotations
@@ -54,6 +66,7 @@ from ..plants import PlantSet
 from .base import Controller, HoldSchedule, tf_to_ss
 from .baseline import series_state_space
 from .interop import MatSystem, check_mat_sample_time, load_mat_system
+from .pid import NotchSection, notch_section
 
 __all__ = ["LinearSection", "Stage2", "ActuatorStages", "DiscreteConfig", "design"]
 
@@ -61,7 +74,7 @@ Matrix = list[list[float]] | list[float] | float
 
 #: Keys left out of the resolved config while unset, so configs without a .mat file keep the
 #: resolved form (and config hash) they had before files were accepted.
-_FILE_KEYS = ("file", "variables")
+_FILE_KEYS = ("file", "variables", "notch")
 
 
 def _drop_unset_file_keys(data: dict[str, Any]) -> dict[str, Any]:
@@ -85,6 +98,9 @@ class LinearSection(BaseModel):
     variables: dict[str, str] | None = Field(
         None, description="names in the file: num, den, A, B, C, D, Ts, hold_segments"
     )
+    notch: NotchSection | None = Field(
+        None, description="a designed notch at the stage's rate (f_hz, zeta_zero, zeta_pole)"
+    )
 
     @model_serializer(mode="wrap")
     def _serialise(self, handler: Any) -> dict[str, Any]:
@@ -94,6 +110,10 @@ class LinearSection(BaseModel):
     def _one_form(self) -> LinearSection:
         tf = self.num is not None or self.den is not None
         ss = any(getattr(self, k) is not None for k in "ABCD")
+        if self.notch is not None:
+            if tf or ss or self.file is not None or self.hold_segments is not None:
+                raise ValueError("a notch section is only {notch: {f_hz, zeta_zero, zeta_pole}}")
+            return self
         if self.file is not None:
             if tf or ss:
                 raise ValueError("give either file or coefficients (num/den, A..D), not both")
@@ -125,8 +145,17 @@ class LinearSection(BaseModel):
         assert self.file is not None
         return load_mat_system(self.file, self.variables)
 
-    def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(A, B, C, D) with B a column and C, D one row per output."""
+    def matrices(
+        self, sample_time: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C, D) with B a column and C, D one row per output (a notch needs the
+        ``sample_time`` [s] of its stage)."""
+        if self.notch is not None:
+            if sample_time is None:
+                raise ConfigError("a notch section needs its stage's sample time")
+            A, B, C, D = notch_section(self.notch, sample_time)
+            return (np.atleast_2d(A), np.asarray(B, float).reshape(-1, 1), np.atleast_2d(C),
+                    np.atleast_2d(D))
         if self.file is not None:
             return self.load().matrices()
         if self.num is not None:
@@ -250,6 +279,15 @@ class ActuatorStages(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     stage1: LinearSection
     stage2: Stage2 | None = None
+    gain: float = Field(1.0, description="multiplies this actuator's stage 1 output")
+
+    @model_serializer(mode="wrap")
+    def _serialise(self, handler: Any) -> dict[str, Any]:
+        out = handler(self)
+        # left out unless given, so configs without it keep their resolved form (and hash)
+        if isinstance(out, dict) and "gain" not in self.model_fields_set:
+            out.pop("gain", None)
+        return out
 
 
 class DiscreteConfig(BaseModel):
@@ -342,7 +380,7 @@ def _checked_matrices(
 ) -> tuple[tuple[np.ndarray, ...], tuple[float, ...] | None]:
     """Matrices of a section and the file's hold segments, its ``Ts`` checked."""
     if section.file is None:
-        return section.matrices(), None
+        return section.matrices(sample_time), None
     mat = section.load()
     check_mat_sample_time(mat, sample_time, section.file, key)
     return mat.matrices(), mat.hold_segments
@@ -350,10 +388,13 @@ def _checked_matrices(
 
 def _actuator_controller(
     stage1: LinearSection, stage2: Stage2 | None, Ts: float, cfg: DiscreteConfig, key: str,
-    actuator: str = "vcm",
+    actuator: str = "vcm", gain: float = 1.0,
 ) -> Controller:
-    """Stage 1 at Ts, then stage 2 at Ts/m, for one actuator (``key``: where it sits)."""
+    """Stage 1 at Ts (its output times ``gain``), then stage 2 at Ts/m, for one actuator
+    (``key``: where it sits)."""
     (A, B, C, D), file_segs = _checked_matrices(stage1, Ts, "Ts")
+    if gain != 1.0:
+        C, D = C * gain, D * gain
     r = C.shape[0]
     segs = stage1.hold_segments or (list(file_segs) if file_segs else None)
     if segs is None:
@@ -408,7 +449,7 @@ def design(cfg: DiscreteConfig, plants: PlantSet) -> Controller:
             key="actuators",
         )
     parts = [
-        _actuator_controller(a.stage1, a.stage2, Ts, cfg, f"actuators.{name}.", name)
+        _actuator_controller(a.stage1, a.stage2, Ts, cfg, f"actuators.{name}.", name, a.gain)
         for name, a in cfg.actuators.items()
     ]
     return Controller.stack(parts, names, cfg.name, "discrete", {"description": cfg.description})

@@ -11,7 +11,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from ..errors import ConfigError
-from .goals import parse_constraint, parse_objective
+from .goals import parse_constraint, parse_objective, with_reference
 from .search import TuneInfeasible, tune
 from .space import SearchSpace, controller_data, parse_vary
 
@@ -29,6 +29,7 @@ def run_tune_command(
     candidates: int,
     revolutions: int | None = None,
     seeds: int | None = None,
+    reference: Path | None = None,
     out: Path | None,
     force: bool,
     report: bool,
@@ -51,6 +52,9 @@ def run_tune_command(
         raise ConfigError("a key is given twice: " + ", ".join(keys), "--vary")
     obj = parse_objective(objective)
     cons = [parse_constraint(c) for c in constraints]
+    if any(c.reference for c in cons):
+        cons = with_reference(cons, _reference_metrics(reference), [p.label for p in cfg.plants],
+                              str(reference))
     out_dir = out or default_folder(cfg.name, suffix="-tuned", source=cfg.source, key="name")
     if isinstance(data.get("name"), str) and not data["name"].endswith("-tuned"):
         data["name"] += "-tuned"  # the tuned design's own name (controller.yaml, design.json)
@@ -65,6 +69,7 @@ def run_tune_command(
         "budget": budget,
         "seed": seed,
         "candidates": candidates,
+        **({"reference": str(reference)} if reference is not None else {}),
     }
     bar = Progress(
         TextColumn("[progress.description]{task.description}"),
@@ -105,6 +110,28 @@ def run_tune_command(
     _print(result, obj, cons, console)
     console.print(f"wrote {out_dir} (controller.yaml, trace.csv, trace.png, the verified run)",
                   highlight=False)
+
+def _reference_metrics(reference: Path | None) -> dict[str, Any]:
+    """``metrics.json`` of the reference run (a run folder or the file itself).
+
+    Raises
+    ------
+    ConfigError
+        No ``--reference`` given, or no readable metrics.json there.
+    """
+    import json
+
+    if reference is None:
+        raise ConfigError("a constraint bound 'ref' needs --reference RUN (a run folder or its "
+                          "metrics.json)", "--reference")
+    path = reference / "metrics.json" if reference.is_dir() else reference
+    try:
+        data: dict[str, Any] = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"cannot read the reference run's metrics ({exc})", str(path),
+                          "--reference") from None
+    return data
+
 
 def _print(result: Any, obj: Any, cons: list[Any], console: Console) -> None:
     t = Table(title=f"tune: {len(result.evaluations)} evaluations in {result.search_s:.1f} s "

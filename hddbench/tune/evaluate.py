@@ -18,9 +18,24 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import HddbenchError
+from ..analysis import (
+    DiscreteResponse,
+    _transmission_zeros,
+    frequency_grid,
+    loop_transfer,
+    stability_margins,
+)
+from ..errors import ConfigError, HddbenchError
 from ..loop import SCHUR_MARGIN, ClosedLoop, close_loop
-from .goals import MARGIN_METRICS, Constraint, Objective, aggregate
+from ..predict import problem_predictor
+from .goals import (
+    MARGIN_METRICS,
+    PATH_MARGIN_METRICS,
+    PROBLEM_FIGURES,
+    Constraint,
+    Objective,
+    aggregate,
+)
 from .space import SearchSpace
 
 __all__ = ["Evaluation", "Evaluator", "loop_margins", "STABILITY"]
@@ -82,13 +97,27 @@ class Evaluation:
 
 def loop_margins(loop: ClosedLoop, sample_time: float) -> dict[str, float]:
     """Margins of the loop broken at the sampler (module docstring), magnitudes as in a run."""
-    from ..analysis import DiscreteResponse, _transmission_zeros, frequency_grid, stability_margins
-
     Gs, Hy = loop.G[:, :1], loop.H[:1]
     A = loop.F - Gs @ Hy
     L = DiscreteResponse(A, -Gs, Hy, np.zeros((1, 1)), sample_time)
-    feats = np.concatenate([L.poles(), _transmission_zeros(A, -Gs, Hy)])
-    m = stability_margins(L, frequency_grid(sample_time, points=1000, features=feats))
+    return margins_of(L, np.concatenate([L.poles(), _transmission_zeros(A, -Gs, Hy)]))
+
+
+def path_margins(plant: Any, controller: Any, timing: Any) -> dict[str, float]:
+    """Margins of each path of a multi-actuator loop alone (``vcm_gain_margin_db`` ...):
+    :func:`hddbench.analysis.loop_transfer` with ``path``, on the same grid rule."""
+    out: dict[str, float] = {}
+    for path in controller.actuators:
+        L = loop_transfer(plant, controller, timing, path)
+        m = margins_of(L, np.concatenate([L.poles(), _transmission_zeros(L.A, L.B, L.C)]))
+        for key in ("gain_margin_db", "phase_margin_deg", "crossover_hz"):
+            out[f"{path}_{key}"] = m[key]
+    return out
+
+
+def margins_of(L: Any, features: NDArray[np.complex128]) -> dict[str, float]:
+    """The margins of a loop transfer ``L`` on a 1000-point grid densified at ``features``."""
+    m = stability_margins(L, frequency_grid(L.sample_time, points=1000, features=features))
     return {
         "gain_margin_db": abs(m.gain_margin_db),
         "phase_margin_deg": abs(m.phase_margin_deg),
@@ -121,14 +150,28 @@ class Evaluator:
         self.objective = objective
         self.constraints = list(constraints)
         timing = cfg.plants.timing
-        spec = cfg.disturbances.to_spec()
         sim = cfg.simulation
-        self._noise = noise_model(spec, timing)
-        self._rro = rro_model(spec, timing, range(sim.seed, sim.seed + sim.seeds))
-        self._window = evaluation_window(timing, sim.revolutions)
+        self.problem = getattr(cfg.plants, "problem", "nss")
+        self._predictor = problem_predictor(self.problem) if self.problem != "nss" else None
+        figures = PROBLEM_FIGURES.get(self.problem, ())
         metrics = {objective.metric, *(c.metric for c in self.constraints)}
+        other = sorted(metrics - set(figures) - set(MARGIN_METRICS) - set(PATH_MARGIN_METRICS))
+        if other:
+            raise ConfigError(
+                f"{other[0]} is not a figure of the '{self.problem}' problem (its figures: "
+                f"{', '.join(figures)}; and the margins)", "--objective/--constraint",
+            )
+        if self._predictor is not None:
+            self._model = self._predictor.model(cfg)
+        else:
+            spec = cfg.disturbances.to_spec()
+            self._noise = noise_model(spec, timing)
+            self._rro = rro_model(spec, timing, range(sim.seed, sim.seed + sim.seeds))
+            self._window = evaluation_window(timing, sim.revolutions)
+        self._figures = figures
         self._need_margins = bool(metrics & set(MARGIN_METRICS))
-        self._need_prediction = bool(metrics - set(MARGIN_METRICS))
+        self._need_paths = bool(metrics & set(PATH_MARGIN_METRICS))
+        self._need_prediction = bool(metrics & set(figures))
         self._cache: dict[tuple[float, ...], Evaluation] = {}
         self.trace: list[Evaluation] = []
         self.started = time.perf_counter()
@@ -165,7 +208,7 @@ class Evaluator:
             return aggregate(metric, how, vals) if vals else float("nan")
 
         ev.figure = agg(self.objective.metric, self.objective.how)
-        ev.constraint_values = [agg(c.metric, c.how) for c in self.constraints]
+        ev.constraint_values = [c.value(per_case.get(c.metric, [])) for c in self.constraints]
         stab = 100.0 * (SCHUR_MARGIN - radius)
         ev.margins = [stab] + [
             max(c.margin(v), _FAILED)
@@ -184,20 +227,33 @@ class Evaluator:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # designer warnings: the constraints judge
             ctrl = design_controller(self.controller_spec(values), cfg.plants)
-        loops = [
-            close_loop(p, ctrl, timing, cfg.simulation.intersample_points) for p in cfg.plants
-        ]
+        if self._predictor is not None:
+            loops = self._predictor.loops(cfg, ctrl)
+        else:
+            loops = [
+                close_loop(p, ctrl, timing, cfg.simulation.intersample_points)
+                for p in cfg.plants
+            ]
         radius = max(lp.spectral_radius for lp in loops)
         stable = [lp for lp in loops if lp.stable]
         per_case: dict[str, list[float]] = {}
         if stable and self._need_prediction:
-            pred = predict_loops(stable, self._noise, self._rro, self._window)
-            for m in ("nrpe_3sigma", "rpe_pp", "pes_3sigma", "position_3sigma"):
+            if self._predictor is not None:
+                pred = self._model(stable)
+            else:
+                pred = predict_loops(stable, self._noise, self._rro, self._window)
+            for m in self._figures:
                 per_case[m] = [p[m] for p in pred]
         if stable and self._need_margins:
             marg = [loop_margins(lp, timing.sample_time) for lp in stable]
             for m in MARGIN_METRICS:
                 per_case[m] = [x[m] for x in marg]
+        if stable and self._need_paths:
+            plants = [p for p, lp in zip(cfg.plants, loops, strict=True) if lp.stable]
+            paths = [path_margins(p, ctrl, timing) for p in plants]
+            for m in PATH_MARGIN_METRICS:
+                if paths and m in paths[0]:
+                    per_case[m] = [x[m] for x in paths]
         return per_case, radius, len(loops), len(stable)
 
     # ------------------------------------------------------------------ for the optimiser

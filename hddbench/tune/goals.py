@@ -1,11 +1,16 @@
-"""Objective and constraints: ``METRIC[:mean|worst]`` and ``METRIC[:mean|worst](>=|<=)X``.
+"""Objective and constraints: ``METRIC[:mean|worst]`` and ``METRIC[:mean|worst|each](>=|<=)X``.
 
-METRIC is a predicted figure (:data:`hddbench.predict.PREDICTED_METRICS`, %TP) or a loop
-margin of :mod:`hddbench.analysis` (``gain_margin_db``, ``phase_margin_deg``, ...).  ``worst``
+METRIC is a predicted figure (:data:`hddbench.predict.PREDICTED_METRICS`, %TP, for NSS; the
+IEEJ figures :data:`hddbench.problems.ieej_ds.predict.PREDICTED_FIGURES`) or a loop margin of
+:mod:`hddbench.analysis` (``gain_margin_db``, ``phase_margin_deg``, ...; of the loop broken at
+the sampler, with both paths of a dual-stage loop), or a margin of one path of a dual-stage loop
+alone (``vcm_gain_margin_db``, ``pzt_phase_margin_deg``, ``pzt_crossover_hz`` ...).  ``worst``
 is over the cases in the metric's own direction (:data:`hddbench.metrics.METRICS`): the largest
-NRPE, the smallest gain margin.  An objective is minimised if lower is better, else maximised;
-its default aggregate is ``mean``, a constraint's ``worst``.  Stability on every case is always
-a constraint.
+NRPE, the smallest gain margin.  ``each`` is a bound on every case: ``X`` a number, or ``ref``
+for the per-case values of a reference run (``--reference RUN``); its value is the smallest
+per-case slack (>= 0 met).  An objective is minimised if lower is better, else maximised; its
+default aggregate is ``mean``, a constraint's ``worst``.  Stability on every case is always a
+constraint.
 """
 
 from __future__ import annotations
@@ -18,11 +23,15 @@ import numpy as np
 from ..errors import ConfigError
 from ..metrics import METRICS
 from ..predict import PREDICTED_METRICS
+from ..problems.ieej_ds.predict import PREDICTED_FIGURES as IEEJ_FIGURES
 from ..registry import unknown_name_message
 
 __all__ = [
     "MARGIN_METRICS",
+    "PATH_MARGIN_METRICS",
+    "PROBLEM_FIGURES",
     "TUNABLE_METRICS",
+    "with_reference",
     "Objective",
     "Constraint",
     "parse_objective",
@@ -39,8 +48,16 @@ MARGIN_METRICS = (
     "crossover_hz",
     "delay_margin_s",
 )
-TUNABLE_METRICS = PREDICTED_METRICS + MARGIN_METRICS
+#: Margins of each path of a dual-stage loop alone.
+PATH_MARGIN_METRICS = tuple(
+    f"{p}_{m}" for p in ("vcm", "pzt") for m in ("gain_margin_db", "phase_margin_deg",
+                                                 "crossover_hz")
+)
+#: Figures the tuner can predict, per problem (``PlantSet.problem``).
+PROBLEM_FIGURES = {"nss": PREDICTED_METRICS, "ieej-ds": IEEJ_FIGURES}
+TUNABLE_METRICS = PREDICTED_METRICS + IEEJ_FIGURES + MARGIN_METRICS + PATH_MARGIN_METRICS
 AGGREGATES = ("mean", "worst")
+CONSTRAINT_AGGREGATES = (*AGGREGATES, "each")
 
 
 def _metric(name: str, where: str) -> str:
@@ -49,11 +66,13 @@ def _metric(name: str, where: str) -> str:
     return name
 
 
-def _aggregate(text: str | None, default: str, where: str) -> str:
+def _aggregate(
+    text: str | None, default: str, where: str, allowed: tuple[str, ...] = AGGREGATES
+) -> str:
     if text is None:
         return default
-    if text not in AGGREGATES:
-        raise ConfigError(unknown_name_message("aggregate", text, AGGREGATES), where)
+    if text not in allowed:
+        raise ConfigError(unknown_name_message("aggregate", text, allowed), where)
     return text
 
 
@@ -84,22 +103,46 @@ class Objective:
 
 @dataclass(frozen=True)
 class Constraint:
-    """``metric`` aggregated ``how`` must be ``>=`` (or ``<=``) ``bound``."""
+    """``metric`` aggregated ``how`` must be ``>=`` (or ``<=``) ``bound``.
+
+    With ``how = "each"`` the bound holds on every case: ``bounds`` per case (a reference
+    run's, when ``reference``), else ``bound`` on each.
+    """
 
     metric: str
     how: str
     op: str
     bound: float
+    reference: bool = False
+    bounds: tuple[float, ...] | None = None
+
+    def slack(self, values: list[float]) -> float:
+        """``each``: the smallest per-case slack (>= 0 met), in the metric's unit."""
+        b = np.asarray(self.bounds if self.bounds is not None else [self.bound] * len(values))
+        v = np.asarray(values, float)
+        if v.size != b.size or v.size == 0:
+            return -np.inf  # a case is missing (unstable): not met
+        d = v - b if self.op == ">=" else b - v
+        return float(np.min(np.where(np.isnan(d), -np.inf, d)))
+
+    def value(self, metric_values: list[float]) -> float:
+        """The constraint's value on per-case values: its aggregate, or the slack (``each``)."""
+        if self.how == "each":
+            return self.slack(metric_values)
+        return aggregate(self.metric, self.how, metric_values) if metric_values else np.nan
 
     def margin(self, value: float) -> float:
         """How far inside the constraint ``value`` is (>= 0 satisfied), in the metric's unit."""
         if np.isnan(value):
             return -np.inf
+        if self.how == "each":
+            return value
         return value - self.bound if self.op == ">=" else self.bound - value
 
     @property
     def label(self) -> str:
-        return f"{self.metric}:{self.how}{self.op}{self.bound:g}"
+        bound = "ref" if self.reference else f"{self.bound:g}"
+        return f"{self.metric}:{self.how}{self.op}{bound}"
 
 
 def parse_objective(text: str) -> Objective:
@@ -109,19 +152,52 @@ def parse_objective(text: str) -> Objective:
 
 
 _CONSTRAINT = re.compile(
-    r"^\s*([a-z_0-9]+)\s*(?::\s*([a-z]+))?\s*(>=|<=)\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*$"
+    r"^\s*([a-z_0-9]+)\s*(?::\s*([a-z]+))?\s*(>=|<=)\s*"
+    r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|ref)\s*$"
 )
 
 
 def parse_constraint(text: str) -> Constraint:
-    """``METRIC[:mean|worst]>=X`` or ``<=X`` (aggregate default: worst)."""
+    """``METRIC[:mean|worst|each]>=X`` or ``<=X`` (aggregate default: worst); ``X = ref``
+    (with ``each``) takes the per-case bounds from a reference run (:func:`with_reference`)."""
     m = _CONSTRAINT.match(text)
     if not m:
         raise ConfigError(
-            f"'{text}' is not METRIC[:mean|worst]>=X or <=X (e.g. gain_margin_db:worst>=3)",
+            f"'{text}' is not METRIC[:mean|worst|each]>=X or <=X (e.g. gain_margin_db:worst>=3,"
+            " ycp_max_abs:each<=ref)",
             "--constraint",
         )
     name, how, op, bound = m.groups()
-    return Constraint(
-        _metric(name, "--constraint"), _aggregate(how, "worst", "--constraint"), op, float(bound)
-    )
+    how = _aggregate(how, "worst", "--constraint", CONSTRAINT_AGGREGATES)
+    if bound == "ref" and how != "each":
+        raise ConfigError(f"'{text}': a bound 'ref' is per case: use {name}:each{op}ref",
+                          "--constraint")
+    return Constraint(_metric(name, "--constraint"), how, op,
+                      np.nan if bound == "ref" else float(bound), reference=bound == "ref")
+
+
+def with_reference(constraints: list[Constraint], metrics: dict, labels: list[str],
+                   source: str) -> list[Constraint]:
+    """Fill the per-case bounds of ``ref`` constraints from a run's ``metrics`` (its cases
+    matched to ``labels`` by label).
+
+    Raises
+    ------
+    ConfigError
+        The reference run lacks a case or the metric.
+    """
+    by_label = {c.get("label"): c for c in metrics.get("cases", [])}
+    out = []
+    for c in constraints:
+        if not c.reference:
+            out.append(c)
+            continue
+        vals = []
+        for lab in labels:
+            case = by_label.get(lab)
+            if case is None or case.get(c.metric) is None:
+                raise ConfigError(f"the reference run has no {c.metric} for case '{lab}'",
+                                  source, "--reference")
+            vals.append(float(case[c.metric]))
+        out.append(Constraint(c.metric, c.how, c.op, c.bound, True, tuple(vals)))
+    return out

@@ -29,7 +29,7 @@ from scipy.optimize import NonlinearConstraint, differential_evolution
 
 from ..errors import HddbenchError
 from .evaluate import Evaluation, Evaluator
-from .goals import Constraint, Objective, aggregate
+from .goals import PATH_MARGIN_METRICS, Constraint, Objective, aggregate
 from .space import SearchSpace
 
 __all__ = ["TuneInfeasible", "Verified", "TuneResult", "tune", "describe_violation"]
@@ -218,12 +218,23 @@ def _simulate(
     cases = [c for c in out.metrics["cases"] if c["stable"]]
     stable = len(cases) == len(out.metrics["cases"])
 
+    loop_figures: dict[str, list[float]] | None = None
+
+    def values(metric: str) -> list[float]:
+        nonlocal loop_figures
+        if cases and metric not in cases[0] and metric in PATH_MARGIN_METRICS:
+            # a path's margins are the loop's, not the simulation's: the evaluator's
+            if loop_figures is None:
+                loop_figures = ev.per_case(e.values)[0]
+            return list(loop_figures.get(metric, []))
+        return [np.inf if c.get(metric) is None else c[metric] for c in cases]
+
     def agg(metric: str, how: str) -> float:
-        vals = [np.inf if c.get(metric) is None else c[metric] for c in cases]
+        vals = values(metric)
         return aggregate(metric, how, vals) if vals else float("nan")
 
     fig = agg(objective.metric, objective.how)
-    cvals = [agg(c.metric, c.how) for c in constraints]
+    cvals = [c.value(values(c.metric)) for c in constraints]
     feasible = stable and all(c.margin(v) >= 0 for c, v in zip(constraints, cvals, strict=True))
     return Verified(e, out, fig, cvals, feasible)
 
