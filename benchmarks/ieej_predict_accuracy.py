@@ -22,7 +22,7 @@ import numpy as np
 
 from hddbench.config import experiment_from_dict
 from hddbench.problems.ieej_ds.predict import PREDICTOR
-from hddbench.run import design_controller, run_experiment
+from hddbench.problems.nss_tf.run import design_controller, run_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = (

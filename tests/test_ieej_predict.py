@@ -21,10 +21,11 @@ import yaml
 from scipy.linalg import solve_discrete_lyapunov
 from typer.testing import CliRunner
 
+from hddbench.api import predict_config
 from hddbench.cli import app
 from hddbench.config import experiment_from_dict
+from hddbench.core.window_statistics import WindowedRecursion, lyapunov_pair, window_covariance
 from hddbench.errors import ConfigError
-from hddbench.predict import predict_experiment
 from hddbench.problems.ieej_ds.disturbances import IeejDisturbanceConfig, fan_filters, rv_filter
 from hddbench.problems.ieej_ds.predict import (
     PREDICTOR,
@@ -32,8 +33,7 @@ from hddbench.problems.ieej_ds.predict import (
     expected_max_abs,
     noise_model,
 )
-from hddbench.run import design_controller, run_experiment
-from hddbench.window_statistics import WindowedRecursion, lyapunov_pair, window_covariance
+from hddbench.problems.nss_tf.run import design_controller, run_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROLLERS = ROOT / "configs" / "controllers"
@@ -195,5 +195,5 @@ def test_predict_command_on_an_ieej_experiment(tmp_path):
     bad.write_text(f"name: b\nplant: ieej-ds\ndisturbances: nss\ncontroller: "
                    f"{CONTROLLERS / 'ieej-ds-example.yaml'}\n")
     with pytest.raises(ConfigError):
-        predict_experiment(experiment_from_dict(yaml.safe_load(bad.read_text()), str(bad),
+        predict_config(experiment_from_dict(yaml.safe_load(bad.read_text()), str(bad),
                                                 tmp_path))

@@ -1,6 +1,6 @@
 """The IEEJ dual-stage figures predicted from the lifted multirate loop, without simulating.
 
-The loop of a case is :func:`.run.ieej_loops`' lifted recursion at Ts (:mod:`hddbench.loop`):
+The loop of a case is :func:`.run.ieej_loops`' lifted recursion at Ts (:mod:`hddbench.core.loop`):
 ``X[k+1] = F X + G w``, ``o = H X + J w`` with ``w = [s, r, df_1..df_20, dp_1..dp_20]`` (``s =
 -dRRO``, ``r = 0``, the rotational vibration at the VCM input and the fan vibration at the
 head on the 20 fast steps of the period) and ``o = [PES, u.., yc_1..yc_20, ycp_1..ycp_20]``.
@@ -16,7 +16,7 @@ IEEJ_DUAL_STAGE.md section numbers below.
 (the RV filter: 3 states, 20 inputs, ``D`` its feedthrough when the mode keeps it; the 13 fan
 filters: 26 states, 260 inputs).  With them the loop becomes one recursion in ``Z = [X; xf]``
 driven by 280 unit white inputs, and the windowed covariance from rest is
-:func:`hddbench.window_statistics.window_covariance` (two Lyapunov equations per case: the
+:func:`hddbench.core.window_statistics.window_covariance` (two Lyapunov equations per case: the
 loops' eigenvectors are too ill-conditioned, ~1e15, for the NSS predictor's modal route).
 Every fast sample ``n = 20 k + i`` of the window gets the covariance averaged over the periods
 in which grid point ``i`` lies in the window, so the partial first and last periods (the port's
@@ -33,7 +33,7 @@ t = 0.1 s: the loops' slowest poles have |z| ~ 0.993 per Ts, 2.5e-22 after 5040 
   ``N`` fast samples (numpy's population std); the random part's own window mean has
   variance ``Phi_yc(1) / N``, which the loop's integral action makes 0 (neglected);
 - ``ycp_3sigma``: the same for the PZT stroke;
-- ``e_nrpe_3sigma``, ``e_rpe_pp``, ``e_3sigma``: :func:`hddbench.window_statistics.
+- ``e_nrpe_3sigma``, ``e_rpe_pp``, ``e_3sigma``: :func:`hddbench.core.window_statistics.
   sampled_error_figures` on the sampled error (the NSS definitions);
 - ``ycp_max_abs``: **expected maximum of |ycp| over the window by the discrete Rice formula**.
   ycp is Gaussian (each sample is a sum of many filtered uniform inputs) with the periodic RRO
@@ -67,14 +67,13 @@ from scipy.linalg import block_diag
 from scipy.special import ndtr
 from threadpoolctl import threadpool_limits
 
-from ...analysis import DiscreteResponse
+from ...core.analysis import DiscreteResponse
+from ...core.loop import ClosedLoop
+from ...core.metrics import METRICS, summarise
+from ...core.window_statistics import Prediction, WindowedRecursion, draws, sampled_error_figures
+from ...core.window_statistics import Window as SampleWindow
 from ...errors import ConfigError
-from ...loop import ClosedLoop
-from ...metrics import METRICS, summarise
-from ...predict import Prediction
-from ...predict import Window as SampleWindow
-from ...run import case_info, design_controller
-from ...window_statistics import WindowedRecursion, draws, sampled_error_figures
+from ..nss_tf.run import case_info, design_controller
 from .disturbances import IeejDisturbanceConfig, fan_filters, rro_values, rv_filter
 from .evaluation import IEEJ_FIGURES, Window, evaluation_window
 from .plants import FAST_STEPS, IEEJ_TIMING, TRACK_PITCH_M
@@ -466,5 +465,5 @@ class IeejPredictor:
         return Prediction(metrics, cases, time.perf_counter() - t0)
 
 
-#: The IEEJ problem's predictor (hddbench.predict dispatches to it).
+#: The IEEJ problem's predictor (hddbench.problems.problem_predictor finds it).
 PREDICTOR = IeejPredictor()
