@@ -272,6 +272,14 @@ def _print_design(rec: dict[str, Any]) -> None:
         "iterations",
         "implementation",
         "gamma_returned",
+        "method",
+        "targets_hz",
+        "gains",
+        "decoupled_loops",
+        "margins",
+        "handoff_hz",
+        "handoff_phase_difference_deg",
+        "cases_stable",
     ):
         if key in rec:
             console.print(f"  {key}: {_compact(rec[key])}", highlight=False, soft_wrap=True)

@@ -13,6 +13,7 @@ __all__ = ["ControllerKind", "controller_kind", "controller_kind_names"]
 #: kind -> (module, config model class, design function)
 _KINDS = {
     "discrete": ("hddbench.controllers.custom", "DiscreteConfig", "design"),
+    "dual-stage": ("hddbench.controllers.dual_stage", "DualStageConfig", "design"),
     "cra-pid": ("hddbench.controllers.cra_pid", "CraPidConfig", "design"),
     "pid": ("hddbench.controllers.pid", "PidConfig", "design"),
     "sdhinf": ("hddbench.controllers.sdhinf", "SdhinfConfig", "design"),
