@@ -116,6 +116,47 @@ def _time_plot(path: Path, an: IeejAnalysis) -> None:
     _save(fig, path)
 
 
+def sampled_margins(f: NDArray, L: NDArray) -> dict[str, float | None]:
+    """Gain / phase margin [dB, deg] and lowest gain crossover [Hz] of a loop from its samples
+    on a grid (linear interpolation between grid points; the stored 4000-point plot grid)."""
+    lg = np.log(np.abs(L))
+    out: dict[str, float | None] = {"gain_margin_db": None, "phase_margin_deg": None,
+                                    "crossover_hz": None}
+    gc = np.flatnonzero(np.sign(lg[:-1]) != np.sign(lg[1:]))
+    pms, fcs = [], []
+    for i in gc:
+        t = lg[i] / (lg[i] - lg[i + 1])
+        ph = np.angle(L[i] + t * (L[i + 1] - L[i]), deg=True)
+        pms.append(float(np.remainder(ph, 360.0) - 180.0))
+        fcs.append(float(f[i] + t * (f[i + 1] - f[i])))
+    im = L.imag
+    pc = [i for i in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])) if L[i].real < 0]
+    gms = []
+    for i in pc:
+        t = im[i] / (im[i] - im[i + 1])
+        gms.append(float(-20 * np.log10(abs(L[i] + t * (L[i + 1] - L[i])))))
+    if pms:
+        out["phase_margin_deg"] = float(min(abs(p) for p in pms))
+        out["crossover_hz"] = fcs[0]
+    if gms:
+        out["gain_margin_db"] = float(min(abs(g) for g in gms))
+    return out
+
+
+def handoff(f: NDArray, La: NDArray, Lb: NDArray) -> tuple[float, float] | None:
+    """First frequency where ``|La| = |Lb|`` [Hz] and the phase difference there [deg]."""
+    d = np.log(np.abs(La)) - np.log(np.abs(Lb))
+    idx = np.flatnonzero(np.sign(d[:-1]) != np.sign(d[1:]))
+    if not idx.size:
+        return None
+    i = int(idx[0])
+    t = d[i] / (d[i] - d[i + 1])
+    fh = float(f[i] * (f[i + 1] / f[i]) ** t)
+    ra = La[i] + t * (La[i + 1] - La[i])
+    rb = Lb[i] + t * (Lb[i + 1] - Lb[i])
+    return fh, float(abs(np.angle(ra / rb, deg=True)))
+
+
 def _bode_paths(path: Path, an: IeejAnalysis) -> None:
     plt = _plt()
     f = an.cases[0].frequency_hz
@@ -126,6 +167,17 @@ def _bode_paths(path: Path, an: IeejAnalysis) -> None:
     for name, L in curves:
         a1.semilogx(f, 20 * np.log10(np.abs(L)), label=name, lw=1.0)
         a2.semilogx(f, np.remainder(np.degrees(np.angle(L)), 360.0) - 360.0, lw=1.0)
+        fc = sampled_margins(f, L)["crossover_hz"]
+        if fc is not None:
+            a1.plot([fc], [0.0], "o", ms=4, color=a1.lines[-1].get_color())
+    if len(an.paths) == 2:
+        h = handoff(f, an.path_open_loop[nom, 0], an.path_open_loop[nom, 1])
+        if h is not None:
+            for a in (a1, a2):
+                a.axvline(h[0], color="0.3", ls="--", lw=0.8)
+            g = 20 * np.log10(abs(np.interp(h[0], f, np.abs(an.path_open_loop[nom, 0]))))
+            a1.annotate(f"paths cross: {h[0]:.0f} Hz, phase difference {h[1]:.0f}°",
+                        (h[0], g), xytext=(8, 12), textcoords="offset points", fontsize=8)
     a1.axhline(0.0, color="k", lw=0.6)
     a1.set_ylabel("gain [dB]")
     a1.set_title(f"open loop broken at the sampler, each path and the sum, {an.labels[nom]}")
@@ -187,10 +239,36 @@ def _markdown(run: dict[str, Any], config: dict[str, Any], metrics: dict[str, An
                 + ["", ""])
     out += [_table(head, rows), "", "## Loop (sum of both paths, broken at the sampler)", ""]
     rows = [[c["label"]] + [_fmt(c.get(k)) for k, _ in _LOOP_HEADS] for c in metrics["cases"]]
-    out += [_table(["case"] + [h for _, h in _LOOP_HEADS], rows), "", "## Plots", ""]
+    out += [_table(["case"] + [h for _, h in _LOOP_HEADS], rows), ""]
+    if len(an.paths) == 2:
+        out += _path_table(an)
+    out += ["## Plots", ""]
     for name, caption in figs:
         out += [f"![{caption}]({name})", "", f"*{caption}*", ""]
     return "\n".join(out)
+
+
+def _path_table(an: IeejAnalysis) -> list[str]:
+    """Margins of each path alone and of the sum per case, and the paths' hand-off."""
+    f = an.cases[0].frequency_hz
+    head = ["case"]
+    for name in (*an.paths, "combined"):
+        head += [f"{name} Gm [dB]", f"{name} Pm [deg]", f"{name} fc [Hz]"]
+    head += ["paths cross [Hz]", "phase difference [deg]"]
+    rows = []
+    for i, c in enumerate(an.cases):
+        row = [c.label]
+        for L in (*an.path_open_loop[i], c.open_loop):
+            m = sampled_margins(f, L)
+            row += [_fmt(m["gain_margin_db"]), _fmt(m["phase_margin_deg"]),
+                    _fmt(m["crossover_hz"])]
+        h = handoff(f, an.path_open_loop[i, 0], an.path_open_loop[i, 1])
+        row += [_fmt(h[0]) if h else "-", _fmt(h[1]) if h else "-"]
+        rows.append(row)
+    return ["## Each path alone and the sum (loop broken at the sampler)", "",
+            "From the stored responses on the plot grid (linear interpolation); a path alone is "
+            "the loop with the other actuator's output set to zero.", "",
+            _table(head, rows), ""]
 
 
 def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
