@@ -16,8 +16,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .cells import cell
+from .cells import UNSTABLE, cell, stable_cell, unstable_headline
 from .errors import ConfigError
+from .tables import Column, DataTable
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import ControllerSpec, RunConfig
@@ -36,6 +37,7 @@ __all__ = [
     "load_plant_set",
     "controller_record",
     "metrics_table",
+    "metrics_data",
     "TABLE_COLUMNS",
 ]
 
@@ -353,28 +355,44 @@ def metrics_table(
     Returns
     -------
     rich.table.Table
-        The table ``hddbench simulate`` prints and :meth:`Run.table` renders as text.
+        The table ``hddbench simulate`` prints and :meth:`Run.table` renders as text; an
+        unstable case reads ``UNSTABLE`` (in red).
     """
-    from rich.table import Table
+    return metrics_data(metrics, title, columns).rich()
 
+
+def metrics_data(
+    metrics: dict[str, Any], title: str, columns: Sequence[str] | None = None
+) -> DataTable:
+    """The table of :func:`metrics_table` as data (for ``--format csv|json|md``).
+
+    Rows: every case (``case``, ``stable``, the figures), then ``mean`` and ``worst`` over the
+    stable cases (their ``stable`` cell counts them, e.g. ``15/30``).  ``lead`` is
+    :func:`hddbench.cells.unstable_headline` when a case is unstable, a note lists those cases.
+    """
     figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
     shown = (TABLE_COLUMNS if figures is None
              else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures])
     if columns is not None:
         shown = [(k, h) for k, h in shown if k in columns]
     caption = "all figures in %TP" if figures is None else None
-    t = Table(title=title, caption=caption)
-    t.add_column("case")
-    t.add_column("stable")
-    for _, head in shown:
-        t.add_column(head, justify="right")
     cols = [k for k, _ in shown]
-    for c in metrics["cases"]:
-        t.add_row(c["label"], _fmt(c["stable"]), *(_fmt(c.get(k)) for k in cols))
     s = metrics["summary"]
-    t.add_section()
-    t.add_row("mean", "", *(_fmt(s["mean"].get(k)) for k in cols))
-    t.add_row("worst", "", *(_fmt(s["worst"].get(k)) for k in cols))
+    n_cases = len(metrics["cases"])
+    n_bad = len(s.get("unstable_cases") or [])
+    t = DataTable(title, [Column("case", "case", right=False),
+                          Column("stable", "stable", right=False, show=stable_cell),
+                          *(Column(k, h, show=_fmt) for k, h in shown)], caption=caption)
+    for c in metrics["cases"]:
+        t.add([c["label"], c["stable"], *(c.get(k) for k in cols)],
+              style="red" if c["stable"] is False else None)
+    t.sections.add(len(t.rows))
+    over = f"{n_cases - n_bad}/{n_cases}"
+    t.add(["mean", over, *(s["mean"].get(k) for k in cols)])
+    t.add(["worst", over, *(s["worst"].get(k) for k in cols)])
+    t.lead = unstable_headline(n_bad, n_cases)
+    if n_bad:
+        t.notes.append(f"{UNSTABLE}: " + ", ".join(s["unstable_cases"]))
     return t
 
 
@@ -534,6 +552,7 @@ def predict(
     seeds: int | None = None,
     cases: Sequence[int] | str | None = None,
     phases: str = "seeds",
+    budget: bool = False,
 ) -> Any:
     """The expected figures of an experiment without simulating (``hddbench predict``).
 
@@ -545,6 +564,10 @@ def predict(
         As :func:`run`.
     phases : {"seeds", "random"}
         RRO phases of the experiment's seeds, or the expectation over uniform phases.
+    budget : bool
+        Add the PES budget (3sigma and variance share of each source, per case and in the
+        summary, ``metrics["cases"][i]["budget"]``) and the distance to the minimum-variance
+        limit (``nrpe_limit_3sigma``, ``limit_ratio``; :mod:`hddbench.problems.nss_tf.budget`).
 
     Returns
     -------
@@ -560,10 +583,10 @@ def predict(
     True
     """
     cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
-    return predict_config(cfg, phases=phases)
+    return predict_config(cfg, phases=phases, budget=budget)
 
 
-def predict_config(cfg: RunConfig, *, phases: str = "seeds") -> Any:
+def predict_config(cfg: RunConfig, *, phases: str = "seeds", budget: bool = False) -> Any:
     """:func:`predict` of a loaded experiment: its problem's predictor (the NSS one, or another
     problem's ``PREDICTOR``, :func:`hddbench.problems.problem_predictor`).
 
@@ -577,10 +600,63 @@ def predict_config(cfg: RunConfig, *, phases: str = "seeds") -> Any:
 
     problem = getattr(cfg.plants, "problem", "nss")
     predictor = problem_predictor(problem) if problem != "nss" else None
-    if predictor is None:
-        return predict_experiment(cfg, phases=phases)  # NSS (refuses other problems in words)
-    predictor.check(cfg, "predict")
-    return predictor.predict(cfg, phases=phases)
+    if predictor is not None:
+        predictor.check(cfg, "predict")
+        return predictor.predict(cfg, phases=phases)
+    if budget:
+        from .problems.nss_tf.budget import predict_with_budget
+        from .problems.nss_tf.run import design_controller
+
+        return predict_with_budget(cfg, design_controller(cfg.controller, cfg.plants),
+                                   phases=phases)
+    return predict_experiment(cfg, phases=phases)  # NSS (refuses other problems in words)
+
+
+def limit(
+    experiment: str | Path | dict[str, Any],
+    *,
+    holds: Sequence[int] = (1, 2, 4),
+    cases: Sequence[int] | str | None = None,
+    intersample: bool = True,
+    convergence: bool = False,
+) -> Any:
+    """The minimum-variance limit of every case (``hddbench limit``).
+
+    Per case and hold structure, the smallest NRPE 3sigma any linear causal controller with
+    the experiment's sampling, delay and that many uniform hold segments reaches, and (with
+    ``intersample``) the smallest intersample position 3sigma (:mod:`hddbench.problems.nss_tf.
+    limit`).
+
+    Parameters
+    ----------
+    experiment : path or dict
+        As :func:`run` (its controller is not used).
+    holds : sequence of int
+        Hold segments per Ts of the controllers considered.
+    cases : list of int or str, optional
+        A subset of the cases.
+    intersample : bool
+        Also minimise the continuous (intersample) position.
+    convergence : bool
+        Keep every control-penalty step (``rho -> 0``) of the NRPE limit.
+
+    Returns
+    -------
+    hddbench.problems.nss_tf.limit.LimitResult
+        ``cases[i][j]`` (case i, hold ``holds[j]``), ``summary()``, ``as_dict()``.
+
+    Examples
+    --------
+    >>> import hddbench
+    >>> lim = hddbench.limit("configs/experiments/nss-v1-demo.yaml", cases=[0], holds=[2],
+    ...                      intersample=False)
+    >>> round(lim.cases[0][0].nrpe_3sigma, 2)
+    5.57
+    """
+    from .problems.nss_tf.limit import limit_experiment
+
+    cfg = _experiment_config(experiment, None, None, cases, "hddbench.limit()")
+    return limit_experiment(cfg, holds, intersample=intersample, convergence=convergence)
 
 
 def evaluate(

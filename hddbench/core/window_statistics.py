@@ -31,7 +31,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solve_discrete_lyapunov
 
 __all__ = [
     "Window",
@@ -125,16 +124,18 @@ def draws(samples: int, sectors: int, harmonics: int) -> Draws:
 def lyapunov_pair(A: NDArray, BB: NDArray, method: str = "schur") -> tuple[NDArray, NDArray]:
     """``P = A P A' + B B'`` and ``Q = A Q A' + P`` (module docstring).
 
-    ``method="schur"``: :func:`scipy.linalg.solve_discrete_lyapunov` (the NSS loops);
-    ``"doubling"``: Smith's doubling ``P <- P + A_j P A_j'``, ``A_j <- A_j^2`` (a sum of
-    positive semidefinite terms, no cancellation), for loops whose poles crowd both +1 and -1
-    (the IEEJ loops: lightly damped filters near z = 1 and aliased resonances near z = -1
-    make the bilinear Schur route lose the variances).
+    ``method="schur"``: :func:`hddbench.core.lyapunov.solve_stein` (Schur basis with
+    extended-precision refinement; the NSS predictor's fallback route); ``"doubling"``: Smith's
+    doubling ``P <- P + A_j P A_j'``, ``A_j <- A_j^2`` (a sum of positive semidefinite terms, no
+    cancellation; numpy alone), for the IEEJ loops, whose poles crowd both z = 1 (lightly damped
+    disturbance filters) and z = -1 (aliased resonances).
     """
     if method == "schur":
-        P = solve_discrete_lyapunov(A, BB)
-        Q = solve_discrete_lyapunov(A, P)
-        return P, Q
+        # scipy is loaded only here: a prediction that never takes this route loads none
+        from .lyapunov import solve_stein
+
+        P = solve_stein(A, BB)
+        return P, solve_stein(A, P)
     P = _doubling(A, BB)
     return P, _doubling(A, P)
 
@@ -192,7 +193,8 @@ def sampled_error_figures(
     Returns
     -------
     dict
-        ``nrpe_var`` (c,), ``pes_var`` (c, S), ``rpe_pp`` (c, S) [units of the inputs].
+        ``nrpe_var`` (c,), ``pes_var`` (c, S), ``rpe_pp`` (c, S) [units of the inputs] and
+        ``det_pes`` (c, S), the periodic part's share of ``pes_var``.
     """
     ns = sector_counts.size
     N = samples
@@ -215,7 +217,7 @@ def sampled_error_figures(
         )
     else:
         rpe_pp = np.ptp(d_pes + noise_rev, axis=2)
-    return {"nrpe_var": nrpe_var, "pes_var": pes_var, "rpe_pp": rpe_pp}
+    return {"nrpe_var": nrpe_var, "pes_var": pes_var, "rpe_pp": rpe_pp, "det_pes": det_pes}
 
 
 class WindowedRecursion:
