@@ -1,6 +1,7 @@
 """The IEEJ predictor against seeded simulations: the README's accuracy table, and its speed.
 
-For each controller (default: the example and the two tuned designs of configs/controllers/):
+For each controller (default: the example, its two-notch PZT variant and the dual-stage designer's
+design of configs/controllers/):
 the 9 ieej-ds cases in seeded mode (configs/disturbances/ieej-ds-seeded.yaml, 132 revolutions,
 ``--seeds`` seeds), the relative difference [%] of the prediction
 (:mod:`hddbench.problems.ieej_ds.predict`) from the seeds' mean of the simulation, per case and
@@ -28,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = (
     "configs/controllers/ieej-ds-example.yaml",
     "configs/controllers/tuned/ieej-ds-notch-pzt.yaml",
-    "configs/controllers/tuned/ieej-ds-dual.yaml",
+    "configs/controllers/ieej-ds-dual-stage.yaml",
 )
 FIGURES = ("yc_3sigma", "ycp_max_abs", "e_nrpe_3sigma", "e_3sigma")
 
