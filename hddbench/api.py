@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from .cells import UNSTABLE, cell, stable_cell, unstable_headline
 from .errors import ConfigError
+from .run_html import run_html
 from .tables import Column, DataTable
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -166,6 +167,7 @@ class Run:
 
     def __init__(self, output: RunOutput):
         self._output = output
+        self._folder: Path | None = None  # where save() last wrote the run folder
 
     # ----------------------------------------------------------------------------- data
     @property
@@ -235,7 +237,17 @@ class Run:
             f"{name} mean / worst {fig} {unit}>"
         )
 
+    @property
+    def folder(self) -> Path | None:
+        """The run folder :meth:`save` wrote (``None`` until then)."""
+        return self._folder
+
     # ----------------------------------------------------------------------------- views
+    def _repr_html_(self) -> str:
+        """The notebook view: stability first, the mean / worst / worst-case table, the folder."""
+        m = self._output.metrics
+        return run_html(m, self._title(), table_columns(m), _fmt, self._folder)
+
     def table(self, title: str | None = None, width: int = 100) -> str:
         """The CLI's table (cases, mean, worst; every figure in %TP) as plain text.
 
@@ -335,7 +347,8 @@ class Run:
             write_report(tmp, out)
 
         want = have if report is None else report
-        return write_run(out, Path(folder), force=force, report=writer if want else None)
+        self._folder = write_run(out, Path(folder), force=force, report=writer if want else None)
+        return self._folder
 
 
 def metrics_table(
@@ -366,13 +379,25 @@ def metrics_data(
 ) -> DataTable:
     """The table of :func:`metrics_table` as data (for ``--format csv|json|md``).
 
-    Rows: every case (``case``, ``stable``, the figures), then ``mean`` and ``worst`` over the
-    stable cases (their ``stable`` cell counts them, e.g. ``15/30``).  ``lead`` is
-    :func:`hddbench.cells.unstable_headline` when a case is unstable, a note lists those cases.
+    Parameters
+    ----------
+    metrics : dict
+        What ``metrics.json`` holds.
+    title : str
+        Table title.
+    columns : sequence of str, optional
+        Which of the figures to show (default all).
+
+    Returns
+    -------
+    hddbench.tables.DataTable
+        Rows: every case (``case``, ``stable``, the figures), then ``mean`` and ``worst`` over
+        the stable cases (their ``stable`` cell counts them, e.g. ``15/30``).  ``lead`` is
+        :func:`hddbench.cells.unstable_headline` when a case is unstable, a note lists those
+        cases.
     """
-    figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
-    shown = (TABLE_COLUMNS if figures is None
-             else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures])
+    figures = metrics.get("figures")
+    shown = table_columns(metrics)
     if columns is not None:
         shown = [(k, h) for k, h in shown if k in columns]
     caption = "all figures in %TP" if figures is None else None
@@ -394,6 +419,14 @@ def metrics_data(
     if n_bad:
         t.notes.append(f"{UNSTABLE}: " + ", ".join(s["unstable_cases"]))
     return t
+
+
+def table_columns(metrics: dict[str, Any]) -> list[tuple[str, str]]:
+    """(key, header) of the figures a run's table shows: the NSS figures, or a problem's own."""
+    figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
+    if figures is None:
+        return list(TABLE_COLUMNS)
+    return [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures]
 
 
 def _fmt(v: Any, digits: int = 3) -> str:
@@ -624,8 +657,8 @@ def limit(
 
     Per case and hold structure, the smallest NRPE 3sigma any linear causal controller with
     the experiment's sampling, delay and that many uniform hold segments reaches, and (with
-    ``intersample``) the smallest intersample position 3sigma (:mod:`hddbench.problems.nss_tf.
-    limit`).
+    ``intersample``) the smallest intersample position 3sigma
+    (:mod:`hddbench.problems.nss_tf.limit`).
 
     Parameters
     ----------

@@ -48,8 +48,22 @@ def widen_for_logs(*consoles: Console) -> None:
             c.width = LOG_WIDTH
 
 
+def _print_version(value: bool) -> None:
+    """``--version``: print ``hddbench X.Y.Z`` and exit, before any other work."""
+    if value:
+        from . import __version__
+
+        console.print(f"hddbench {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _setup() -> None:
+def _setup(
+    version: bool = typer.Option(
+        False, "--version", is_eager=True, callback=_print_version,
+        help="Print the installed version and exit.",
+    ),
+) -> None:
     """Benchmark runner for HDD track-following servo control."""
     # Every matrix of the loop is small (tens of states): one BLAS thread per worker is far
     # faster than BLAS threads competing for the cores (simulate.py runs its own workers).
@@ -705,18 +719,20 @@ def _print_outcome(outcome: Any, full: bool) -> None:
         ):
             summ.add_column(head, justify="left" if head in ("figure", "metric") else "right")
         for f in (f for f in cmp.figures if f.scope != "case"):
+            scale, unit = (1e6, "µs") if f.unit == "s" else (1.0, f.unit)  # the delay margin
             summ.add_row(
                 f.scope,
                 f.metric,
-                f.unit,
+                unit,
                 f.better,
-                _sig(f.baseline, 5),
-                _sig(f.run, 5),
+                _sig(None if f.baseline is None else f.baseline * scale, 5),
+                _sig(None if f.run is None else f.run * scale, 5),
                 _pct(f),
-                _sig(f.allowed, 3),
+                _sig(None if f.allowed is None else f.allowed * scale, 3),
                 cmp.verdict(f.status),
             )
-        console.print(summ)
+        if summ.row_count:
+            console.print(summ)
         by_case: dict[str, list[Any]] = {}
         for f in (f for f in cmp.figures if f.scope == "case"):
             by_case.setdefault(f.case, []).append(f)

@@ -100,6 +100,11 @@ class Objective:
     def label(self) -> str:
         return f"{self.metric}:{self.how}"
 
+    @property
+    def axis_label(self) -> str:
+        """``nrpe_3sigma, mean over cases [%TP]``: the objective named on a plot axis."""
+        return axis_label(self.metric, self.how)
+
 
 @dataclass(frozen=True)
 class Constraint:
@@ -143,6 +148,17 @@ class Constraint:
     def label(self) -> str:
         bound = "ref" if self.reference else f"{self.bound:g}"
         return f"{self.metric}:{self.how}{self.op}{bound}"
+
+    @property
+    def axis_label(self) -> str:
+        """``gain_margin_db, worst over cases >= 3 [dB]``: the constraint on a plot."""
+        return (f"{self.metric}, {self.how} over cases {self.op} {self.bound:g} "
+                f"[{METRICS[self.metric].unit}]")
+
+
+def axis_label(metric: str, how: str) -> str:
+    """``nrpe_3sigma, mean over cases [%TP]``: an aggregate with its unit, for plot axes."""
+    return f"{metric}, {how} over cases [{METRICS[metric].unit}]"
 
 
 def parse_objective(text: str) -> Objective:
