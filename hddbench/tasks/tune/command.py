@@ -11,7 +11,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from ...errors import ConfigError
-from .goals import parse_constraint, parse_objective
+from .goals import parse_constraint, parse_objective, with_reference
 from .search import TuneInfeasible, tune
 from .space import SearchSpace, controller_data, parse_vary
 
@@ -29,6 +29,7 @@ def run_tune_command(
     candidates: int,
     revolutions: int | None = None,
     seeds: int | None = None,
+    reference: Path | None = None,
     out: Path | None,
     force: bool,
     report: bool,
@@ -44,13 +45,20 @@ def run_tune_command(
     from ...config import load_experiment
     from ...limits import check_memory, estimate_run_memory, resolve_memory_limit
     from ...output_folders import default_folder, reserve
+    from ...problems import problem_predictor
+    from ...problems.ieej_ds.run import ieej_memory
     from ...problems.nss_tf.predict import check_predictable
     from ...problems.nss_tf.run import run_size
 
     cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
-    check_predictable(cfg, "tune")
-    check_memory(estimate_run_memory(run_size(cfg, analyse=True)),
-                 resolve_memory_limit(max_memory), "each verifying run of this search")
+    predictor = problem_predictor(cfg.plants.problem) if cfg.plants.problem != "nss" else None
+    if predictor is not None:
+        predictor.check(cfg, "tune")
+        estimate = ieej_memory(cfg, analyse=True, keep_control=False)
+    else:
+        check_predictable(cfg, "tune")
+        estimate = estimate_run_memory(run_size(cfg, analyse=True))
+    check_memory(estimate, resolve_memory_limit(max_memory), "each verifying run of this search")
     if not vary:
         raise ConfigError("give at least one --vary KEY=LO:HI", "--vary")
     data = controller_data(cfg)
@@ -60,6 +68,9 @@ def run_tune_command(
         raise ConfigError("a key is given twice: " + ", ".join(keys), "--vary")
     obj = parse_objective(objective)
     cons = [parse_constraint(c) for c in constraints]
+    if any(c.reference for c in cons):
+        cons = with_reference(cons, _reference_metrics(reference), [p.label for p in cfg.plants],
+                              str(reference))
     out_dir = out or default_folder(cfg.name, suffix="-tuned", source=cfg.source, key="name")
     if isinstance(data.get("name"), str) and not data["name"].endswith("-tuned"):
         data["name"] += "-tuned"  # the tuned design's own name (controller.yaml, design.json)
@@ -74,6 +85,7 @@ def run_tune_command(
         "budget": budget,
         "seed": seed,
         "candidates": candidates,
+        **({"reference": str(reference)} if reference is not None else {}),
     }
     bar = Progress(
         TextColumn("[progress.description]{task.description}"),
@@ -114,6 +126,28 @@ def run_tune_command(
     _print(result, obj, cons, console)
     console.print(f"wrote {out_dir} (controller.yaml, trace.csv, trace.png, the verified run)",
                   highlight=False)
+
+def _reference_metrics(reference: Path | None) -> dict[str, Any]:
+    """``metrics.json`` of the reference run (a run folder or the file itself).
+
+    Raises
+    ------
+    ConfigError
+        No ``--reference`` given, or no readable metrics.json there.
+    """
+    import json
+
+    if reference is None:
+        raise ConfigError("a constraint bound 'ref' needs --reference RUN (a run folder or its "
+                          "metrics.json)", "--reference")
+    path = reference / "metrics.json" if reference.is_dir() else reference
+    try:
+        data: dict[str, Any] = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"cannot read the reference run's metrics ({exc})", str(path),
+                          "--reference") from None
+    return data
+
 
 def _print(result: Any, obj: Any, cons: list[Any], console: Console) -> None:
     n = len(result.evaluations)
