@@ -655,16 +655,34 @@ def predict(
     >>> 7.5 < p.metrics["cases"][0]["nrpe_3sigma"] < 8.7
     True
     """
+    cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
+    return predict_config(cfg, phases=phases, budget=budget)
+
+
+def predict_config(cfg: RunConfig, *, phases: str = "seeds", budget: bool = False) -> Any:
+    """:func:`predict` of a loaded experiment: its problem's predictor (the NSS one, or another
+    problem's ``PREDICTOR``, :func:`hddbench.problems.problem_predictor`).
+
+    Raises
+    ------
+    ConfigError
+        A problem without a predictor, or an experiment its predictor has no model of.
+    """
+    from .problems import problem_predictor
     from .problems.nss_tf.predict import predict_experiment
 
-    cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
+    problem = getattr(cfg.plants, "problem", "nss")
+    predictor = problem_predictor(problem) if problem != "nss" else None
+    if predictor is not None:
+        predictor.check(cfg, "predict")
+        return predictor.predict(cfg, phases=phases)
     if budget:
         from .problems.nss_tf.budget import predict_with_budget
         from .problems.nss_tf.run import design_controller
 
         return predict_with_budget(cfg, design_controller(cfg.controller, cfg.plants),
                                    phases=phases)
-    return predict_experiment(cfg, phases=phases)
+    return predict_experiment(cfg, phases=phases)  # NSS (refuses other problems in words)
 
 
 def limit(

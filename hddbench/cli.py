@@ -273,9 +273,10 @@ def predict(
     force: bool = typer.Option(False, "--force", help="replace a --json file hddbench wrote"),
 ) -> None:
     """Expected NRPE 3σ, RPEpp, PES 3σ and position 3σ of every case, without simulating."""
+    from .api import predict_config
     from .config import load_experiment
     from .output_folders import check_file_target, write_file
-    from .problems.nss_tf.predict import PREDICTED_METRICS, predict_experiment
+    from .problems.nss_tf.predict import PREDICTED_METRICS
 
     if json_out is not None:
         check_file_target(json_out, force, what="prediction file")
@@ -290,13 +291,17 @@ def predict(
         ctrl = design_controller(cfg.controller, cfg.plants)
         pred = predict_with_budget(cfg, ctrl, phases=phases)
     else:
-        pred = predict_experiment(cfg, phases=phases)
+        pred = predict_config(cfg, phases=phases)
+    if "figures" in pred.metrics:  # another problem's predictor: its own figures
+        how = "the expectation over seeds"
+    else:
+        how = "RRO phases " + (f"of seeds {pred.metrics['seeds']}" if phases == "seeds"
+                               else "random")
     print_metrics_table(
         pred.metrics,
-        f"{cfg.name}: predicted ({cfg.simulation.revolutions} revolutions, RRO phases "
-        f"{'of seeds ' + str(pred.metrics['seeds']) if phases == 'seeds' else 'random'}, "
+        f"{cfg.name}: predicted ({cfg.simulation.revolutions} revolutions, {how}, "
         f"{pred.elapsed_s * 1e3:.0f} ms)",
-        PREDICTED_METRICS,
+        pred.metrics.get("figures", PREDICTED_METRICS),
         fmt=fmt,
     )
     if ctrl is not None:
@@ -512,6 +517,14 @@ def _print_design(rec: dict[str, Any]) -> None:
         "iterations",
         "implementation",
         "gamma_returned",
+        "method",
+        "targets_hz",
+        "gains",
+        "decoupled_loops",
+        "margins",
+        "handoff_hz",
+        "handoff_phase_difference_deg",
+        "cases_stable",
     ):
         if key in rec:
             console.print(f"  {key}: {_compact(rec[key])}", highlight=False, soft_wrap=True)
@@ -870,7 +883,8 @@ def tune(
     ),
     objective: str = typer.Option("nrpe_3sigma:mean", "--objective", help="METRIC[:mean|worst]"),
     constraint: list[str] = typer.Option(
-        [], "--constraint", help="METRIC[:worst|mean]>=X or <=X, e.g. gain_margin_db:worst>=3"
+        [], "--constraint",
+        help="METRIC[:worst|mean|each]>=X or <=X (X=ref: --reference), e.g. gain_margin_db:worst>=3"
     ),
     budget: int = typer.Option(200, "--budget", min=1, max=MAX_TUNE_BUDGET,
                                help="predictor evaluations"),
@@ -895,6 +909,9 @@ def tune(
     gain_margin: float = typer.Option(5.0, "--gain-margin", help="gradient: worst Gm [dB]"),
     phase_margin: float = typer.Option(30.0, "--phase-margin", help="gradient: worst Pm [deg]"),
     maxiter: int = typer.Option(60, "--maxiter", min=1, help="gradient: SLSQP iterations"),
+    reference: Path | None = typer.Option(
+        None, "--reference", help="run folder whose per-case values bound METRIC:each<=ref"
+    ),
 ) -> None:
     """Tune numeric controller keys on the predictor under constraints; verify by simulation.
 
@@ -915,7 +932,7 @@ def tune(
         raise ConfigError(f"--method is search or gradient, got '{method}'", "--method")
 
     run_tune_command(experiment, vary, objective, constraint, budget=budget, seed=seed,
-                     revolutions=revolutions, seeds=seeds,
+                     revolutions=revolutions, seeds=seeds, reference=reference,
                      candidates=candidates, out=out, force=force, report=report,
                      console=console, err_console=err_console, max_memory=max_memory)
 
