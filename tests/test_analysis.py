@@ -137,6 +137,9 @@ def test_single_rate_crossings_on_the_resonant_plant_match_python_control(nss_v1
     gms, pms, _, wpc, wgc, _ = control.stability_margins(sys, returnall=True, method="poly")
     resp_pc = sys(np.exp(1j * wpc * Ts))
     real = np.abs(resp_pc.imag) < 1e-4 * np.abs(resp_pc)  # spurious roots are off by O(1)
+    # w = 0 is a root of Im L for every real system; with the PID's integrator |L| is infinite
+    # there, so it is no crossover (whether the polynomial method lists it depends on rounding)
+    real &= wpc > 0
     resp_gc = sys(np.exp(1j * wgc * Ts))
     cross = np.abs(np.abs(resp_gc) - 1) < 1e-4
     ref_pc = np.unique(np.round(wpc[real] / (2 * np.pi), 6))
@@ -146,10 +149,13 @@ def test_single_rate_crossings_on_the_resonant_plant_match_python_control(nss_v1
     assert len(m.gain_crossovers_hz) == ref_gc.size >= 5
     np.testing.assert_allclose(ours_pc, ref_pc, rtol=1e-6)
     np.testing.assert_allclose(m.gain_crossovers_hz, ref_gc, rtol=1e-6)
+    # gain margins to 5e-6: near the lightly damped 3.9 and 8.3 kHz modes |L| moves up to ~30x
+    # faster (relative) than f, and either side's crossing is good to ~1e-7 relative, so the two
+    # margins differ by up to ~3e-6 depending on the machine's BLAS rounding
     ref_gm = {round(w / (2 * np.pi), 3): g for w, g in zip(wpc[real], gms[real], strict=True)}
     for f, g in zip(m.phase_crossovers_hz, m.gain_margins_db, strict=True):
         if round(f, 3) in ref_gm:
-            assert 10 ** (g / 20) == pytest.approx(ref_gm[round(f, 3)], rel=1e-6)
+            assert 10 ** (g / 20) == pytest.approx(ref_gm[round(f, 3)], rel=5e-6)
     # the Nyquist crossing: L(-1) real and negative
     assert m.phase_crossovers_hz[-1] == pytest.approx(0.5 / Ts, rel=1e-12)
     assert complex(sys(-1.0)).real < 0

@@ -100,7 +100,12 @@ def test_replay_roundtrip_and_length_check(seqs, tmp_path):
 # --------------------------------------------------------------------------- flutter bits
 # The flutter sequences are scipy.signal's own (cont2discrete, lfilter) without importing it on
 # a run: tabulated coefficients (hddbench/problems/nss_common/flutter_coefficients.py) and
-# lfilter's compiled kernel (hddbench/core/lfilter_kernel.py).  Both must give scipy's bits exactly.
+# lfilter's compiled kernel (hddbench/core/lfilter_kernel.py).  The kernel must give lfilter's
+# bits exactly.  cont2discrete's own bits are not a constant of scipy: its matrix exponential runs
+# through BLAS, whose kernel OpenBLAS picks per processor (Haswell, SkylakeX, ...), and the
+# numerator of a lightly damped mode is a difference of nearly equal numbers, so two machines
+# differ there by up to ~1e-11 relative.  The table is what fixes the bits on every machine; on
+# any one it must agree with that machine's cont2discrete to 1e-10 relative.
 
 
 def test_flutter_table_holds_cont2discrete_bits_of_every_standard_mode():
@@ -113,10 +118,9 @@ def test_flutter_table_holds_cont2discrete_bits_of_every_standard_mode():
             ([amp * 2.0 * zeta * w * w], [1.0, 2.0 * zeta * w, w * w]), ts, method="zoh"
         )
         b, a = flutter_coefficients.zoh_filter(f_hz, zeta, amp, ts)
-        assert b.tobytes() == np.ravel(numd).tobytes(), (f_hz, ts)
-        assert a.tobytes() == np.asarray(dend, float).tobytes(), (f_hz, ts)
-    # regenerated, the file would be the same: `python -m
-    # hddbench.problems.nss_common.flutter_coefficients`
+        np.testing.assert_allclose(b, np.ravel(numd), rtol=1e-10, atol=0, err_msg=f"{f_hz} {ts}")
+        np.testing.assert_allclose(a, np.ravel(dend), rtol=1e-10, atol=0, err_msg=f"{f_hz} {ts}")
+        assert b[0] == 0.0 and a[0] == 1.0  # strictly proper ZOH numerator, monic denominator
 
 
 def test_a_mode_outside_the_table_is_computed():
@@ -168,19 +172,26 @@ def test_lfilter_without_the_kernel_is_scipy_lfilter(monkeypatch):
 
 
 def test_flutter_sequences_are_scipy_lfilter_of_the_seeded_draws():
-    """generate()'s flutter == the sum of scipy.signal.lfilter over the modes, bit for bit."""
+    """generate()'s flutter == the sum of scipy.signal.lfilter over the modes of the tabulated
+    coefficients, bit for bit, and the sum over this machine's cont2discrete to 1e-9."""
     n = 220 * 20
     got = generate(DisturbanceSpec(), NSS_TIMING, n, [3]).flutter[0]
     rng = np.random.default_rng([3, 3])  # (flutter source seed, run seed)
     want = np.zeros(n)
+    scipy_zoh = np.zeros(n)
     for m in NSS_FLUTTER_MODES:
         w = 2.0 * np.pi * m.f_hz
         numd, dend, _ = cont2discrete(
             ([m.amplitude * 2.0 * m.zeta * w * w], [1.0, 2.0 * m.zeta * w, w * w]),
             NSS_TIMING.sample_time, method="zoh",
         )
-        want += lfilter(np.ravel(numd), dend, rng.standard_normal(n))
+        b, a = flutter_coefficients.zoh_filter(m.f_hz, m.zeta, m.amplitude,
+                                               NSS_TIMING.sample_time)
+        x = rng.standard_normal(n)
+        want += lfilter(b, a, x)
+        scipy_zoh += lfilter(np.ravel(numd), dend, x)
     assert got.tobytes() == want.tobytes()
+    np.testing.assert_allclose(got, scipy_zoh, rtol=0, atol=1e-9 * np.max(np.abs(scipy_zoh)))
 
 
 def test_kernel_loaded_before_scipy_signal_coexists_with_it():
