@@ -33,8 +33,9 @@ t = 0.1 s: the loops' slowest poles have |z| ~ 0.993 per Ts, 2.5e-22 after 5040 
   ``N`` fast samples (numpy's population std); the random part's own window mean has
   variance ``Phi_yc(1) / N``, which the loop's integral action makes 0 (neglected);
 - ``ycp_3sigma``: the same for the PZT stroke;
-- ``e_nrpe_3sigma``, ``e_rpe_pp``, ``e_3sigma``: :func:`hddbench.core.window_statistics.
-  sampled_error_figures` on the sampled error (the NSS definitions);
+- ``e_nrpe_3sigma``, ``e_rpe_pp``, ``e_3sigma``:
+  :func:`hddbench.core.window_statistics.sampled_error_figures` on the sampled error (the NSS
+  definitions);
 - ``ycp_max_abs``: **expected maximum of |ycp| over the window by the discrete Rice formula**.
   ycp is Gaussian (each sample is a sum of many filtered uniform inputs) with the periodic RRO
   response ``m_n`` as mean; the expected number of steps ``n -> n + 1`` on which ``x = ycp``

@@ -50,7 +50,7 @@ def source_budget(entry: dict[str, Any]) -> dict[str, dict[str, float]]:
     Parameters
     ----------
     entry : dict
-        A case of :func:`hddbench.predict.predict_loops` with ``budget=True``.
+        A case of :func:`hddbench.problems.nss_tf.predict.predict_loops` with ``budget=True``.
 
     Returns
     -------

@@ -76,7 +76,8 @@ def limit_plant(op: OpenPlant, noise: NoiseModel, cost: str = "samples") -> H2Pl
     op : OpenPlant
         One case and hold structure, lifted over one period.
     noise : NoiseModel
-        The random sources as unit white drives (:func:`hddbench.predict.noise_model`).
+        The random sources as unit white drives
+        (:func:`hddbench.problems.nss_tf.predict.noise_model`).
     cost : {"samples", "intersample"}
         The error penalised (module docstring).
     """
