@@ -1,25 +1,26 @@
 # Multi-model H2 design (hddbench/problems/nss_tf/h2_design.py, SLSQP, analytic gradients) on the nss-v1 cases:
 # order 4 at Ts + the benchmark's notch stage at Ts/2; constraints Gm >= 5 dB, Pm >= 30 deg on every case (margin disc).
-# From the benchmark's example PID (padded to order 4): 40 SLSQP iterations (91 evaluations, 391 s), then
-# 113 more to convergence (170 evaluations, each with its gradient, 761 s; load 8-14 on 2 cores).
-# Predicted (stationary) NRPE 3sigma: mean 7.734, worst 7.938 %TP.
+# From the benchmark's example PID padded to order 4: 153 SLSQP iterations on a log grid (261 evaluations, each with
+# its gradient, 1150 s at load 8-14) reached 7.73 but with worst Gm 3.2 dB (a |S| peak between grid points);
+# then on the grid densified across every plant mode, 69 more evaluations (193 s): predicted mean NRPE 7.652,
+# worst 7.851 %TP; measured worst Gm 5.39 dB, worst Pm 41.7 deg, max |S| 7.04 dB (loop_margins, all 30 cases).
 kind: discrete
 name: h2-multimodel-v1
 description: multi-model H2 design (hddbench tune --method gradient), order 4 at Ts
   + the benchmark's notch stage at Ts/2
 stage1:
   num:
-  - 0.04110343870660722
-  - -0.1113175949953861
-  - 0.10506765470133746
-  - -0.03798232442351143
-  - 0.003373947456908378
+  - 0.0271006368697385
+  - -0.06946381663578162
+  - 0.05051010934415872
+  - 0.00018909820744182626
+  - -0.0082634343611457
   den:
   - 1.0
-  - -1.2501837859366352
-  - 0.0505904087450479
-  - 0.11850537037458214
-  - 0.19593453872520233
+  - -1.507870253753545
+  - -0.22701465554481598
+  - 1.168983952969154
+  - -0.39173251203111636
 stage2:
   rate_multiple: 2
   sections:

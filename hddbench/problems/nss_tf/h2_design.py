@@ -195,6 +195,23 @@ class H2DesignResult:
     starts: list[dict[str, Any]] = field(default_factory=list)
 
 
+def _mode_grid(plant: Plant, base_hz: NDArray, nyquist_hz: float) -> NDArray:
+    """``base_hz`` plus 41 points across each lightly damped mode of the plant (zeta < 0.2):
+    ``f_n (1 + 6 zeta u)``, ``u`` in [-1, 1] (Nyquist-folded modes included)."""
+    lam = np.linalg.eigvals(plant.A)
+    extra = []
+    for mode in lam[lam.imag > 0]:
+        wn = abs(mode)
+        zeta = -mode.real / wn
+        if zeta < 0.2:
+            fn = wn / (2 * np.pi)
+            fs = 2 * nyquist_hz
+            fa = abs(fn - fs * np.round(fn / fs))  # where the sampled loop sees the mode
+            extra.append(fa * (1 + 6 * max(zeta, 1e-3) * np.linspace(-1, 1, 41)))
+    f = np.concatenate([base_hz, *extra]) if extra else base_hz
+    return np.unique(np.clip(f, base_hz[0], nyquist_hz * 0.999))
+
+
 def margin_disc(gain_margin_db: float, phase_margin_deg: float) -> tuple[float, float]:
     """Centre and radius of a disc in the L plane that holds the points a Nyquist curve must
     avoid for the margins: the segment ``[-1/a, -a]`` (``a = 10^(-Gm/20)``) and the unit-circle
@@ -244,6 +261,10 @@ class MultiModelH2:
         self.aggregate = aggregate
         f = np.geomspace(50.0, 0.5 / timing.sample_time * 0.999, grid_points)
         self.z = np.exp(2j * np.pi * f * timing.sample_time)
+        # per case, the grid densified across every lightly damped plant mode (a peak of |S|
+        # between grid points would otherwise let the search cross the disc unseen)
+        self.case_z = [np.exp(2j * np.pi * _mode_grid(p, f, 0.5 / timing.sample_time)
+                              * timing.sample_time) for p in plants]
         self.evaluations = 0
         self.gradient_evaluations = 0
         self._cache: dict[bytes, dict[str, NDArray]] = {}
@@ -265,7 +286,7 @@ class MultiModelH2:
         c0, r0 = self.disc
         out: dict[str, list[Any]] = {k: [] for k in ("nrpe", "nrpe_grad", "margin",
                                                       "margin_grad", "radius", "radius_grad")}
-        for fam in self.families:
+        for ci, fam in enumerate(self.families):
             r, g = radius_gradient(fam.loop, t)
             out["radius"].append(1.0 - 1e-4 - r)
             out["radius_grad"].append(-g)
@@ -278,7 +299,7 @@ class MultiModelH2:
             except ValueError:
                 out["nrpe"].append(np.inf)
                 out["nrpe_grad"].append(np.zeros(t.size))
-            S, dS = response_gradient(fam.sens, t, self.z)
+            S, dS = response_gradient(fam.sens, t, self.case_z[ci])
             L = 1.0 / S - 1.0
             dL = -dS / S[None] ** 2
             dist = np.abs(L - c0) ** 2
@@ -296,8 +317,8 @@ class MultiModelH2:
 
     def max_sensitivity_db(self, t: NDArray) -> NDArray:
         """Per case ``max |S|`` on the grid [dB]."""
-        return np.array([20 * np.log10(np.max(np.abs(response_gradient(f.sens, t, self.z)[0])))
-                         for f in self.families])
+        return np.array([20 * np.log10(np.max(np.abs(response_gradient(f.sens, t, z)[0])))
+                         for f, z in zip(self.families, self.case_z, strict=True)])
 
     # ------------------------------------------------------------------------- the search
     def design(
