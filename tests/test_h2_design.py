@@ -116,3 +116,14 @@ def test_short_design_meets_the_margins(setup):
         assert m["gain_margin_db"] >= 5.0 - 0.05 and m["phase_margin_deg"] >= 30.0 - 0.5
     assert np.all(np.isfinite(res.nrpe_3sigma))
     assert start_mean > 7.5 and np.mean(res.nrpe_3sigma) < 9.5
+
+
+def test_tune_method_is_checked():
+    from typer.testing import CliRunner
+
+    from hddbench.cli import app
+
+    res = CliRunner().invoke(app, ["tune", str(CONFIGS / "experiments" / "nss-v1-demo.yaml"),
+                                   "--method", "newton"])
+    assert res.exit_code == 2
+    assert "--method" in res.output
