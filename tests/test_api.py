@@ -340,7 +340,7 @@ def test_figures_are_the_report_figures(tmp_path):
     r.save(tmp_path / "run")
     figs = r.figures()
     assert sorted(figs) == sorted(["pes_time", "pes_psd", "histograms", "bode_open_loop",
-                                   "sensitivity", "cases", "hold_function"])
+                                   "controller_bode", "sensitivity", "cases", "hold_function"])
     assert plt.get_fignums() == []  # closed to pyplot: nothing piles up in a notebook
     for name in figs:
         fig = getattr(figures, name)(r)

@@ -28,6 +28,7 @@ __all__ = [
     "pes_psd",
     "histograms",
     "bode_open_loop",
+    "controller_bode",
     "sensitivity",
     "cases",
     "hold_function",
@@ -138,6 +139,17 @@ def bode_open_loop(run: Run) -> Any:
     matplotlib.figure.Figure
     """
     return _one(run, "bode_open_loop")
+
+
+def controller_bode(run: Run) -> Any:
+    """The controller's frequency response C(e^{jωTs}) (gain [dB re A/track], unwrapped phase
+    [deg]); for a multirate hold its single-rate equivalent.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    return _one(run, "controller_bode")
 
 
 def sensitivity(run: Run) -> Any:
