@@ -12,7 +12,23 @@ report section; the plant, controller, lifted loop and engine are the shared one
 
 from __future__ import annotations
 
-__all__ = ["PROBLEMS"]
+import importlib
+from typing import Any
+
+__all__ = ["PROBLEMS", "problem_predictor"]
 
 #: problem name -> module implementing it (imported on demand).
 PROBLEMS = {"ieej-ds": "hddbench.problems.ieej_ds"}
+
+
+def problem_predictor(problem: str) -> Any:
+    """The predictor of another benchmark problem (its ``predict`` module's ``PREDICTOR``), or
+    None when the problem has none (:data:`hddbench.problems.PROBLEMS`)."""
+    if problem not in PROBLEMS:
+        return None
+    try:
+        mod = importlib.import_module(PROBLEMS[problem] + ".predict")
+    except ModuleNotFoundError:
+        return None
+    return getattr(mod, "PREDICTOR", None)
+

@@ -84,7 +84,7 @@ import time
 import types
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -93,6 +93,15 @@ from numpy.typing import NDArray
 from ...core.loop import ClosedLoop
 from ...core.metrics import PERCENT_PER_TRACK, evaluation_start
 from ...core.timing import Timing
+from ...core.window_statistics import (
+    Draws,
+    Prediction,
+    Window,
+    draws,
+    lyapunov_pair,
+    sampled_error_figures,
+    window_covariance,
+)
 from ...errors import ConfigError
 from ..nss_common.disturbances import DisturbanceSpec, flutter_filter, rro_phases, rro_sequence
 
@@ -115,7 +124,6 @@ PREDICTED_METRICS = ("nrpe_3sigma", "rpe_pp", "pes_3sigma", "position_3sigma")
 PHASES = ("seeds", "random")
 #: Draws of the random revolution mean (and of the phases for ``phases="random"``).
 DEFAULT_SAMPLES = 128
-_DRAW_SEED = 20240
 
 
 @dataclass(frozen=True)
@@ -173,41 +181,6 @@ class RroModel:
         arg = 2.0 * np.pi * h[:, None] * k[None, :] / ns  # (h, N_s)
         ph = np.asarray(phases)[..., :, None]
         return self.sequence + np.sum(self.amplitudes[:, None] * np.sin(arg + ph), axis=-2)
-
-
-@dataclass(frozen=True)
-class Window:
-    """The evaluation window of :mod:`hddbench.core.metrics` (samples from t = 10 ms).
-
-    Attributes
-    ----------
-    start : int
-        First evaluated sample k0.
-    total : int
-        Simulated samples (revolutions x sectors).
-    sectors : int
-        N_s.
-    """
-
-    start: int
-    total: int
-    sectors: int
-
-    @property
-    def samples(self) -> int:
-        """N evaluated samples."""
-        return self.total - self.start
-
-    @property
-    def revolutions(self) -> int:
-        """rd = floor(N / N_s), the revolutions of the per-sector statistics."""
-        return self.samples // self.sectors
-
-    @cached_property
-    def sector_counts(self) -> NDArray[np.float64]:
-        """w_j: how many of the N evaluated samples fall on sector j (of the RRO's phase)."""
-        k = np.arange(self.start, self.total) % self.sectors
-        return np.bincount(k, minlength=self.sectors).astype(float)
 
 
 def _block_diag(blocks: Sequence[NDArray]) -> NDArray[np.float64]:
@@ -396,37 +369,17 @@ def _schur_one(
     # only this fallback route needs scipy (via the analysis and Stein modules): a prediction
     # of well-conditioned loops, e.g. from cached loops, loads none
     from ...core.analysis import DiscreteResponse
-    from ...core.lyapunov import solve_stein
 
     Bw = B[:, :nv]
-    P = solve_stein(A, Bw @ Bw.T)
-    Q = solve_stein(A, P)
+    P, Q = lyapunov_pair(A, Bw @ Bw.T)  # solve_stein (hddbench.core.lyapunov)
     DD = np.einsum("ij,ij->i", D[:, :nv], D[:, :nv])
     var = []
     for a, b in spans:
-        Aa, Ab = np.linalg.matrix_power(A, a), np.linalg.matrix_power(A, b)
-        Pw = P - (Aa @ Q @ Aa.T - Ab @ Q @ Ab.T) / (b - a)
+        Pw = window_covariance(A, P, Q, a, b)
         var.append(np.einsum("ij,jk,ik->i", C, Pw, C) + DD)
     f = np.abs(np.angle(z)) / (2.0 * np.pi)  # cycles per sample (Ts = 1)
     h = DiscreteResponse(A, B, C, D, 1.0)(f)
     return var, h[0, :nv], h[:, nv]
-
-
-@dataclass(frozen=True)
-class _Draws:
-    """Common random numbers: unit white revolutions and uniform phases."""
-
-    white: NDArray[np.complex128]  # rfft of unit white revolutions, (M, N_s // 2 + 1)
-    phases: NDArray[np.float64]  # (M, h)
-
-
-@lru_cache(maxsize=4)
-def _draws(samples: int, sectors: int, harmonics: int) -> _Draws:
-    rng = np.random.default_rng(_DRAW_SEED)
-    return _Draws(
-        np.fft.rfft(rng.standard_normal((samples, sectors)), axis=1),
-        rng.uniform(0.0, 2.0 * np.pi, (samples, harmonics)),
-    )
 
 
 def _predict_group(
@@ -435,7 +388,7 @@ def _predict_group(
     rro: RroModel,
     window: Window,
     phases: str,
-    dr: _Draws,
+    dr: Draws,
     budget: bool = False,
 ) -> list[dict[str, Any]]:
     """Figures of stable loops of one order and output layout, batched (module docstring)."""
@@ -460,9 +413,6 @@ def _predict_group(
         (vr, va), hp, hr = _schur_one(A[j], B[j], C[j], D[j], z, nv, spans)
         var_rev[j], var_all[j], h_pes[j], Hr[j] = vr, va, hp, hr
     phi_half = np.sum(np.abs(h_pes) ** 2, axis=1)  # (c, nq): PES spectrum of the white inputs
-    phi = np.concatenate([phi_half, phi_half[:, 1 : (ns + 1) // 2][:, ::-1]], axis=1)
-    V = phi.mean(axis=1) / rd
-    nrpe_var = rd / (rd - 1) * (var_rev[:, 0] - V)
     # 3. the periodic RRO response: the fixed sequence and cos/sin of each harmonic
     d_seq = np.fft.irfft(Hr * np.fft.rfft(rro.sequence), n=ns, axis=2)  # (c, 1 + g, N_s)
     nh = rro.amplitudes.size
@@ -479,26 +429,15 @@ def _predict_group(
     w = window.sector_counts
     # PES and position: random variance plus the periodic part's windowed spread
     d_pes = d[:, :, 0, :]
-    mean_pes = d_pes @ w / N
-    det_pes = (((d_pes - mean_pes[..., None]) ** 2) @ w) / (N - 1)
-    pes_var = (var_all[:, 0] * N / (N - 1))[:, None] + det_pes
+    sampled = sampled_error_figures(var_rev[:, 0], var_all[:, 0], phi_half, d_pes, w, N,
+                                    dr.white, phases != "seeds")
+    nrpe_var, pes_var, det_pes = sampled["nrpe_var"], sampled["pes_var"], sampled["det_pes"]
     d_pos = d[:, :, 1:, :]
     npos = N * g
     mean_pos = np.einsum("csik,k->cs", d_pos, w) / npos
     det_pos = np.einsum("csik,k->cs", (d_pos - mean_pos[..., None, None]) ** 2, w) / (npos - 1)
     pos_var = (np.mean(var_all[:, 1:], axis=1) * npos / (npos - 1))[:, None] + det_pos
-    # RPEpp: periodic part plus the random revolution mean (circulant, spectrum phi / rd)
-    noise_rev = np.fft.irfft(
-        dr.white[None] * np.sqrt(np.maximum(phi_half, 0.0) / rd)[:, None], n=ns, axis=2
-    )  # (c, M, N_s)
-    if phases == "seeds":
-        rpe_pp = np.stack(
-            [np.ptp(d_pes[:, s, None, :] + noise_rev, axis=2).mean(axis=1)
-             for s in range(d_pes.shape[1])],
-            axis=1,
-        )
-    else:
-        rpe_pp = np.ptp(d_pes + noise_rev, axis=2)
+    rpe_pp = sampled["rpe_pp"]  # periodic part plus the random revolution mean
     parts_budget: dict[str, tuple[NDArray, NDArray]] = {}
     if budget:  # 4. the PES budget: every figure is a sum over the sources (module docstring)
         nd = noise.Bf.shape[1]
@@ -588,7 +527,7 @@ def predict_loops(
             "the evaluation needs at least 2 revolutions after t = 10 ms; got "
             f"{window.samples} samples"
         )
-    dr = _draws(samples, window.sectors, rro.amplitudes.size)
+    dr = draws(samples, window.sectors, rro.amplitudes.size)
     out: list[dict[str, Any] | None] = [None] * len(loops)
     groups: dict[tuple[int, int, int], list[int]] = {}
     for i, lp in enumerate(loops):
@@ -620,27 +559,6 @@ def predict_loop(
     """:func:`predict_loops` of one case."""
     return predict_loops([loop], noise, rro, window, phases=phases, samples=samples,
                          budget=budget)[0]
-
-
-@dataclass
-class Prediction:
-    """Predicted figures of an experiment, in the layout of a run's ``metrics.json``.
-
-    Attributes
-    ----------
-    metrics : dict
-        ``{"cases": [...], "summary": {...}}`` as :func:`hddbench.core.metrics.summarise` (figures
-        [%TP] per case, mean and worst over the stable cases).
-    cases : list of dict
-        :func:`predict_loop` of each case.
-    elapsed_s : float
-        Wall time of the prediction, loops and design excluded [s].
-    """
-
-    metrics: dict[str, Any]
-    cases: list[dict[str, Any]]
-    elapsed_s: float
-
 
 
 def check_predictable(cfg: Any, command: str) -> None:
