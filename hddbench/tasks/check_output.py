@@ -79,7 +79,8 @@ def check_document(outcomes: list[CheckOutcome], exit_code: int) -> dict[str, An
             "experiment": o.experiment, "baseline": str(o.baseline_path),
             "exit_code": o.exit_code, "error": o.error, "updated": o.updated,
             "against_design": bool(cmp is not None and cmp.against_design),
-            "case_status": dict(cmp.case_status) if cmp is not None else {},
+            "case_status": ({k: cmp.verdict(v) for k, v in cmp.case_status.items()}
+                            if cmp is not None else {}),
             "figures": ([_figure_json(f, cmp.verdict(f.status)) for f in cmp.figures]
                         if cmp is not None else []),
             "regressions": list(cmp.regressions) if cmp is not None else [],
