@@ -673,7 +673,7 @@ def run_differences(run_dirs: list[Path]) -> list[str]:
         d = Path(d)
         try:
             cfg = read_config_yaml(d)
-            metrics = read_json(d / "metrics.json")
+            metrics = read_metrics(d)
         except ResultsError:
             return []
         sim = cfg.get("simulation")
