@@ -324,3 +324,186 @@ def test_zip_members_other_than_arrays_do_not_confuse_replay(tmp_path):
 
     with pytest.raises((ConfigError, SimulationError)):
         read_arrays(path, {"torque": 2, "sensor": 1, "flutter": 1, "rro": 1})
+
+
+# --------------------------------------------------------------- the surfaces of issue 25
+#: The targets below run a seek or a design per example (IEEJ: refused at the memory check
+#: once its inputs pass, so each example costs milliseconds, not a simulation).
+SEEK_TABLE = "u,y\n0.1,1\n-0.1,10\n"
+seek_experiments = st.fixed_dictionaries(
+    {"name": st.one_of(st.just("s"), names), "task": st.just("seek"),
+     "plant": st.one_of(st.just({"set": "nss-v2-seek", "cases": [0], "loop_gains": [1.0]}),
+                        values),
+     "feedforward": st.one_of(
+         st.fixed_dictionaries({"file": st.sampled_from(["t.csv", "t.npz", "none.csv", ""]),
+                                "column": st.sampled_from(["u", "y", "x"])},
+                               optional={"reference": st.sampled_from(["y", "u", "z"]),
+                                         "distance_track": numbers,
+                                         "samples": st.one_of(st.integers(-1, 4), numbers)}),
+         st.fixed_dictionaries({"kind": st.just("fsc")},
+                               optional={"samples": st.one_of(st.integers(-1, 40), numbers),
+                                         "cost": st.sampled_from(["rate", "energy", "shaped",
+                                                                  "x"]),
+                                         "frequencies_hz": st.lists(numbers, max_size=2),
+                                         "weight": numbers, "band_pct": numbers,
+                                         "reference_time_s": numbers,
+                                         "plant": st.sampled_from(["nss-v2-seek-nominal",
+                                                                   "nss-v1", "x"]),
+                                         "samples_by_distance": values}),
+         values)},
+    optional={
+        "disturbances": st.one_of(st.sampled_from(["none", "nss", "ieej-ds", "x"]), values),
+        "seek": st.fixed_dictionaries({}, optional={
+            "distances_track": st.one_of(st.lists(numbers, min_size=1, max_size=2), values),
+            "duration_s": st.one_of(st.sampled_from([0.005, 0.02]), numbers),
+            "output_points": st.one_of(st.integers(0, 12), numbers),
+            "fft_points": st.one_of(st.sampled_from([256, 1024]), numbers),
+            "residual_time_s": numbers, "settle_band_track": numbers}),
+        "simulation": st.fixed_dictionaries({}, optional={
+            "seeds": st.one_of(st.integers(0, 2), numbers), "seed": numbers}),
+    },
+)
+table_texts = st.one_of(
+    st.just(SEEK_TABLE), st.text(max_size=120),
+    st.lists(st.lists(st.one_of(numbers.map(str), st.text(max_size=4)), min_size=1, max_size=3)
+             .map(",".join), max_size=5).map(lambda rows: "u,y\n" + "\n".join(rows)))
+
+
+@FUZZ
+@given(exp=seek_experiments, table=table_texts)
+def test_fuzz_seek_configs_and_tables(exp, table):
+    with _sandbox() as (root, work):
+        (work / "t.csv").write_text(table)
+        path = work / "exp.yaml"
+        path.write_text(yaml.safe_dump(exp, allow_unicode=True))
+        before = _files(root)
+        res = runner.invoke(app, ["simulate", str(path), "--out", str(work / "out"),
+                                  "--no-report"])
+        _judge(res, root, before, ("work/out",))
+
+
+rro_lines = st.lists(st.one_of(st.floats(-30, 30).map(repr), numbers.map(str),
+                               st.sampled_from(["# c", "", "nan", "1e308", "x"])),
+                     min_size=0, max_size=430)
+ieej_disturbances = st.fixed_dictionaries(
+    {"name": st.just("ieej-ds")},
+    optional={"mode": st.sampled_from(["port", "seeded", "x"]),
+              "rotational_vibration": st.fixed_dictionaries({}, optional={"scale": numbers}),
+              "fan": st.fixed_dictionaries({}, optional={"enabled": st.booleans()}),
+              "rro": st.fixed_dictionaries({}, optional={
+                  "file": st.sampled_from(["r.csv", "missing.csv", "/dev/zero", ".", "fifo"]),
+                  "scale": numbers}),
+              "transient_s": numbers, "evaluation_window": st.sampled_from(["port", "exact", 1]),
+              "rv_feedthrough": scalars})
+
+
+@FUZZ
+@given(dist=ieej_disturbances, lines=rro_lines, full=st.booleans(),
+       sim=st.fixed_dictionaries({}, optional={"revolutions": st.one_of(st.integers(-1, 30),
+                                                                        numbers),
+                                               "seeds": st.one_of(st.integers(0, 2), numbers)}))
+def test_fuzz_ieej_configs_and_rro_files(dist, lines, full, sim):
+    with _sandbox() as (root, work):
+        shutil.copy(REPO / "configs" / "controllers" / "ieej-ds-example.yaml", work / "ic.yaml")
+        body = ["1.0"] * 420 if full else []
+        (work / "r.csv").write_text("\n".join(lines + body[len(lines):]) + "\n")
+        os.mkfifo(work / "fifo")
+        (work / "dist.yaml").write_text(yaml.safe_dump(dist))
+        path = work / "exp.yaml"
+        path.write_text(yaml.safe_dump({"name": "i", "plant": "ieej-ds", "controller": "ic.yaml",
+                                        "disturbances": "dist.yaml", "simulation": sim}))
+        before = _files(root)
+        res = runner.invoke(app, ["simulate", str(path), "--out", str(work / "out"),
+                                  "--no-report", "--max-memory", "1MiB"])
+        _judge(res, root, before, ("work/out",))
+
+
+@st.composite
+def mat_files(draw):
+    """Bytes of a .mat: coefficients as savemat writes them (maybe complex, text, huge), or a
+    damaged, truncated or foreign file."""
+    from scipy.io import savemat
+
+    content = {}
+    for name in draw(st.sets(st.sampled_from(["num", "den", "A", "B", "C", "D", "Ts", "x"]),
+                             min_size=1, max_size=4)):
+        kind = draw(st.sampled_from(["real", "real", "complex", "text", "empty"]))
+        if kind == "real":
+            content[name] = np.asarray(draw(st.lists(st.one_of(st.floats(-2, 2), numbers.filter(
+                lambda v: isinstance(v, float))), min_size=1, max_size=3)), float)
+        elif kind == "complex":
+            content[name] = np.array([1.0 + 2.0j, 0.5])
+        elif kind == "text":
+            content[name] = "abc"
+        else:
+            content[name] = np.zeros((0, 0))
+    path = Path(tempfile.mkstemp(suffix=".mat")[1])
+    try:
+        savemat(path, content, do_compression=draw(st.booleans()))
+        data = bytearray(path.read_bytes())
+    finally:
+        path.unlink()
+    damage = draw(st.sampled_from(["none", "none", "truncate", "flip", "text", "zip", "short"]))
+    if damage == "truncate":
+        data = data[: draw(st.integers(0, len(data)))]
+    elif damage == "flip" and data:
+        i = draw(st.integers(0, len(data) - 1))
+        data[i] ^= draw(st.integers(1, 255))
+    elif damage == "text":
+        data = bytearray(b"# Created by Octave\nnum = [1 2]\n")
+    elif damage == "zip":
+        data = bytearray(b"PK\x03\x04") + data[:64]
+    elif damage == "short":
+        data = data[: draw(st.integers(0, 127))]
+    return bytes(data)
+
+
+@FUZZ
+@given(blob=mat_files())
+def test_fuzz_mat_files(blob):
+    with _sandbox() as (root, work):
+        (work / "c.mat").write_bytes(blob)
+        path = work / "c.yaml"
+        path.write_text("kind: discrete\nname: m\nplant: nss-v1-nominal\nstage1: {file: c.mat}\n")
+        before = _files(root)
+        res = runner.invoke(app, ["design", str(path), "--out", str(work / "d")])
+        _judge(res, root, before, ("work/d",))
+
+
+api_values = st.one_of(values, st.sampled_from([None, [1, 2, 3], {"set": "nss-v1"}, 3.5,
+                                                "nss-v1", "missing.yaml", b"x", (1, 2)]),
+                       st.tuples(_coeffs(), _coeffs()),
+                       st.just(([1.0 + 1.0j, 0.5], [1.0, -0.5])))
+
+
+@FUZZ
+@given(call=st.sampled_from(["design", "design_plant", "load_plant_set", "evaluate",
+                             "evaluate_cases", "save"]), value=api_values)
+def test_fuzz_api_arguments(call, value):
+    import hddbench
+
+    pid = ([72 / 1665, -141.95 / 1665, 70 / 1665], [1.0, -1.0, 0.0])
+    ctrl = str(REPO / "configs" / "controllers" / "cra-pid-k1.yaml")
+    with _sandbox() as (root, work):
+        before = _files(root)
+        try:
+            if call == "design":
+                hddbench.design(value)
+            elif call == "design_plant":
+                hddbench.design(ctrl, plant=value)
+            elif call == "load_plant_set":
+                hddbench.load_plant_set(value)
+            elif call == "evaluate":
+                hddbench.evaluate(value, revolutions=10, cases=[0], analyse=False)
+            elif call == "evaluate_cases":
+                hddbench.evaluate(pid, revolutions=10, cases=value, analyse=False)
+            else:
+                run = hddbench.evaluate(pid, revolutions=10, cases=[0], analyse=False)
+                if isinstance(value, (str, Path)) and value:
+                    value = str(work / "saved")
+                run.save(value)
+        except hddbench.HddbenchError as exc:
+            lines = str(exc).splitlines()  # one line per error (several of one file at once)
+            assert 1 <= len(lines) <= 11 and all(len(ln) < 1000 for ln in lines), str(exc)
+        new = _files(root) - before
+        assert all(p.startswith("work/saved") for p in new), new
