@@ -36,15 +36,23 @@ PASS_THROUGH: tuple[type[BaseException], ...] = (typer.Exit, typer.Abort, _cx.Cl
 _NO_ARGS = getattr(_cx, "NoArgsIsHelpError", None)
 
 
+def _printable(message: str) -> str:
+    """``message`` on one line: a character that is not printable (a newline, a record
+    separator in a YAML key, ...) is shown as its escape (``\\n``, ``\\x1e``)."""
+    if message.isprintable():
+        return message
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
+
+
 def _line(console: Console, label: str, message: str, style: str = "bold red") -> None:
-    console.print(Text.assemble((label, style), " ", message), highlight=False, soft_wrap=True,
-                  emoji=False, markup=False)
+    console.print(Text.assemble((label, style), " ", _printable(message)), highlight=False,
+                  soft_wrap=True, emoji=False, markup=False)
 
 
 def report_error(exc: BaseException, console: Console) -> int:
     """Print ``exc`` as one line on ``console``; the exit code it maps to."""
     if isinstance(exc, ConfigErrors):  # every error of a file at once, one line each
-        for line in str(exc).splitlines():
+        for line in exc.lines:
             _line(console, "error:", line)
         return int(exc.exit_code)
     if isinstance(exc, HddbenchError):

@@ -83,6 +83,8 @@ class ConfigErrors(ConfigError):
         if len(errors) > MAX_LISTED_ERRORS:
             lines.append(f"... and {len(errors) - MAX_LISTED_ERRORS} more error(s) in "
                          f"{errors[0].source or 'this input'}")
+        #: the lines ``str()`` joins: one an error, then how many more
+        self.lines = lines
         super().__init__("\n".join(lines))
         self.source, self.key, self.detail = errors[0].source, errors[0].key, errors[0].detail
 

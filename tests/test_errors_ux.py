@@ -24,6 +24,21 @@ def _errors(res) -> list[str]:
     return [line for line in res.output.splitlines() if line.startswith("error:")]
 
 
+def test_a_key_with_control_characters_is_one_line_of_its_own(tmp_path):
+    """A key holding a record separator (a line break to str.splitlines) or a newline prints
+    escaped, so each error stays one line (found by tests/test_fuzz.py)."""
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(yaml.safe_dump({"name": "x", "plant": "nss-v1",
+                                   "disturbances": {"a\x1eb": 1, "c\nd": 2, "e": 3},
+                                   "controller": "nss-demo"}))
+    res = runner.invoke(app, ["simulate", str(exp)])
+    assert res.exit_code == 2, res.output
+    lines = res.output.splitlines()
+    assert all(line.startswith("error: ") for line in lines), lines
+    assert any("disturbances.a\\x1eb: unknown key" in line for line in lines), lines
+    assert any("disturbances.c\\nd: unknown key" in line for line in lines), lines
+
+
 def test_every_error_of_a_file_at_once_with_did_you_mean(tmp_path):
     exp = tmp_path / "exp.yaml"
     exp.write_text(
