@@ -26,6 +26,7 @@ _LAZY = {
     "Run": "hddbench.api",
     "run": "hddbench.api",
     "predict": "hddbench.api",
+    "figures": "hddbench.api",
     "Controller": "hddbench.core.controller",
     "HoldSchedule": "hddbench.core.controller",
     "HddbenchError": "hddbench.errors",
@@ -34,11 +35,9 @@ _LAZY = {
     "SimulationError": "hddbench.errors",
     "ResultsError": "hddbench.errors",
 }
-#: public submodule -> module it is (``hddbench.figures``: the NSS track-following figures)
-_SUBMODULES = {
-    "controllers": "hddbench.controllers",
-    "figures": "hddbench.problems.nss_tf.figures",
-}
+#: public submodule -> module it is (``hddbench.figures``, the NSS track-following figures, is
+#: the module :mod:`hddbench.api` exposes)
+_SUBMODULES = {"controllers": "hddbench.controllers"}
 
 __all__ = [
     "__version__",
@@ -63,10 +62,9 @@ __all__ = [
 if TYPE_CHECKING:  # pragma: no cover
     __version__: str
     from . import controllers
-    from .api import Run, design, evaluate, load_plant_set, predict, run, save_design
+    from .api import Run, design, evaluate, figures, load_plant_set, predict, run, save_design
     from .core.controller import Controller, HoldSchedule
     from .errors import ConfigError, DesignError, HddbenchError, ResultsError, SimulationError
-    from .problems.nss_tf import figures
 
 
 def _version() -> str:

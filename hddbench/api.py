@@ -18,16 +18,18 @@ from typing import TYPE_CHECKING, Any
 
 from .cells import cell
 from .errors import ConfigError
+from .problems.nss_tf import figures  # hddbench.figures: the NSS track-following figures
 
 if TYPE_CHECKING:  # pragma: no cover
     from .config import ControllerSpec, RunConfig
     from .core.controller import Controller
-    from .problems.nss_common.plants import PlantSet
+    from .core.plant import PlantSet
     from .problems.nss_tf.run import RunOutput
 
 __all__ = [
     "Run",
     "evaluate",
+    "figures",
     "run",
     "run_config",
     "design",
@@ -77,9 +79,9 @@ def load_plant_set(name: str) -> PlantSet:
     >>> len(ps), round(ps.timing.sample_time * 1e6, 3)
     (30, 37.879)
     """
-    from .problems.nss_common.plants import load_plant_set as _load
+    from . import problems
 
-    return _load(name)
+    return problems.plant_set(name)
 
 
 # ---------------------------------------------------------------------------------- controllers
@@ -162,8 +164,14 @@ class Run:
         Wall time of the design, simulation and evaluation [s].
     """
 
-    def __init__(self, output: RunOutput):
+    def __init__(self, output: RunOutput, problem: str = "nss-tf"):
         self._output = output
+        self._problem = problem
+
+    @property
+    def problem(self) -> str:
+        """The registered problem the run is of (:mod:`hddbench.problems`)."""
+        return self._problem
 
     # ----------------------------------------------------------------------------- data
     @property
@@ -285,9 +293,11 @@ class Run:
         ConfigError
             The run was evaluated with ``analyse=False``.
         """
-        from .problems.nss_tf.figures import all_figures
+        from . import problems
+        from .problem import require
 
-        return all_figures(self)
+        draw = require(problems.get(self._problem), "figures", "Run.figures()")
+        return dict(draw(self._output))
 
     # ----------------------------------------------------------------------------- files
     def save(self, folder: str | Path, *, force: bool = False, report: bool | None = None) -> Path:
@@ -315,9 +325,9 @@ class Run:
         ConfigError
             ``report=True`` for a run without its loop analysis.
         """
-        from .problems.nss_tf.run import write_run
+        from . import problems
 
-        have = self._output.analysis is not None
+        have = getattr(self._output, "analysis", True) is not None
         if report and not have:
             raise ConfigError(
                 "the report needs the loop analysis: evaluate with analyse=True, or save with "
@@ -325,15 +335,7 @@ class Run:
                 "Run.save",
                 "report",
             )
-        out = self._output
-
-        def writer(tmp: Path) -> None:
-            from .problems.nss_tf.report import write_report
-
-            write_report(tmp, out)
-
-        want = have if report is None else report
-        return write_run(out, Path(folder), force=force, report=writer if want else None)
+        return problems.get(self._problem).save(self._output, Path(folder), force, report)
 
 
 def metrics_table(
@@ -357,12 +359,12 @@ def metrics_table(
     """
     from rich.table import Table
 
-    figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
-    shown = (TABLE_COLUMNS if figures is None
-             else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures])
+    own = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
+    shown = (TABLE_COLUMNS if own is None
+             else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in own])
     if columns is not None:
         shown = [(k, h) for k, h in shown if k in columns]
-    caption = "all figures in %TP" if figures is None else None
+    caption = "all figures in %TP" if own is None else None
     t = Table(title=title, caption=caption)
     t.add_column("case")
     t.add_column("stable")
@@ -420,14 +422,15 @@ def run_config(
     """
     from threadpoolctl import threadpool_limits
 
-    from .problems.nss_tf.run import run_experiment
+    from . import problems
 
+    problem = problems.get(cfg.problem)
     # One BLAS thread, as the CLI runs: the loop's matrices are small, and the same setting
     # for every caller keeps API and CLI results bit-identical.
     with threadpool_limits(limits=1, user_api="blas"):
-        out = run_experiment(cfg, controller=controller, progress=progress, analyse=analyse,
-                             keep=keep, keep_control=keep_control, max_memory=max_memory)
-    return Run(out)
+        out = problem.run(cfg, controller=controller, progress=progress, analyse=analyse,
+                          keep=keep, keep_control=keep_control, max_memory=max_memory)
+    return Run(out, problem.name)
 
 
 def _experiment_config(
@@ -445,22 +448,20 @@ def _experiment_config(
     ConfigError
         ``experiment`` is neither (naming ``caller``), or the experiment is invalid.
     """
-    from .config import experiment_from_dict, load_experiment
+    from . import problems
 
     if isinstance(experiment, dict):
-        cfg = experiment_from_dict(experiment, "experiment", Path.cwd())
+        problem = problems.for_experiment(experiment)
+        cfg = problem.load_experiment(experiment)
     elif isinstance(experiment, (str, Path)):
-        cfg = load_experiment(Path(experiment))
+        problem = problems.for_experiment(Path(experiment))
+        cfg = problem.load_experiment(Path(experiment))
     else:
         raise ConfigError(
             f"an experiment is a YAML path or a mapping, got {type(experiment).__name__}",
             caller,
         )
-    cfg = cfg.with_simulation(revolutions=revolutions, seeds=seeds)
-    spec = _cases_spec(cases)
-    if spec:
-        cfg = cfg.with_cases(spec)
-    return cfg
+    return problem.configure(cfg, revolutions=revolutions, seeds=seeds, cases=_cases_spec(cases))
 
 
 def _cases_spec(cases: Sequence[int] | str | None) -> str | None:
@@ -559,10 +560,13 @@ def predict(
     >>> 7.5 < p.metrics["cases"][0]["nrpe_3sigma"] < 8.7
     True
     """
-    from .problems.nss_tf.predict import predict_experiment
+    from . import problems
+    from .problem import require
 
     cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
-    return predict_experiment(cfg, phases=phases)
+    predictor = require(problems.get(cfg.problem), "predictor", "hddbench.predict()", cfg.source,
+                        "plant")
+    return predictor.predict(cfg, phases=phases)
 
 
 def evaluate(
@@ -642,7 +646,7 @@ def evaluate(
     >>> r.cases[0]["stable"]
     True
     """
-    from .config import experiment_from_dict
+    from . import problems
 
     if not isinstance(plant, (str, dict)):
         raise ConfigError(
@@ -670,7 +674,7 @@ def evaluate(
         "controller": placeholder,
         "simulation": sim,
     }
-    cfg = experiment_from_dict(exp, _API_SOURCE, Path.cwd())
+    cfg = problems.for_experiment(exp, _API_SOURCE).load_experiment(exp, _API_SOURCE, Path.cwd())
     ctrl: Controller | None = None
     if not given_config:
         from .controllers.interop import as_controller
@@ -733,12 +737,13 @@ def design_inputs(
     ``hddbench design`` reads them first, so that it holds its output folder (named after the
     controller) before the design is computed.
     """
+    from . import problems
     from .config import _controller_spec as spec_of
-    from .config import experiment_from_dict, resolve_plant_set
+    from .config import resolve_plant_set
 
     raw, source, base = _load_config(controller_config)
     if "controller" in raw:
-        cfg = experiment_from_dict(raw, source, base)
+        cfg = problems.for_experiment(raw, source).load_experiment(raw, source, base)
         spec, plants = cfg.controller, cfg.plants
         if plant is not None:
             plants = _plant_set(plant, source)
@@ -748,16 +753,28 @@ def design_inputs(
             plants = _plant_set(plant, source)
             spec = replace(spec, design_plant=None)
         else:
-            plants = resolve_plant_set(spec.design_plant or "nss-v1", source, "plant")
+            plants = resolve_plant_set(spec.design_plant or "nss-v1", source, "plant",
+                                       _every_plant_set())
     return spec, plants
+
+
+def _every_plant_set() -> Any:
+    """A catalogue of every registered problem's plant sets (a controller YAML names any)."""
+    from . import problems
+    from .config import Catalogue
+
+    return Catalogue({n: (lambda n=n: problems.plant_set(n)) for n in problems.plant_set_names()},
+                     {})
 
 
 def _plant_set(plant: str | dict[str, Any], source: str) -> PlantSet:
     from .config import PlantSelection, resolve_plant_set, validate
 
+    cat = _every_plant_set()
     if isinstance(plant, dict):
-        return resolve_plant_set(validate(PlantSelection, plant, source, "plant"), source)
-    return resolve_plant_set(plant, source)
+        return resolve_plant_set(validate(PlantSelection, plant, source, "plant"), source,
+                                 catalogue=cat)
+    return resolve_plant_set(plant, source, catalogue=cat)
 
 
 def design(

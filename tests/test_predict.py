@@ -230,5 +230,7 @@ def test_cli_predict(tmp_path):
 
 def test_other_problems_are_refused():
     """The predictor models the NSS track-following problem only: IEEJ is refused in words."""
-    with pytest.raises(ConfigError, match="'ieej-ds' problem"):
-        pr.predict_experiment(load_experiment(EXPERIMENTS / "ieej-ds-example.yaml"))
+    import hddbench
+
+    with pytest.raises(ConfigError, match=r"needs a predictor .*; problem 'ieej-ds'"):
+        hddbench.predict(EXPERIMENTS / "ieej-ds-example.yaml")

@@ -134,7 +134,9 @@ def test_experiments_the_predictor_has_no_model_of_are_refused(tmp_path):
     replay = tmp_path / "replay.yaml"
     replay.write_text("name: r\nplant: nss-v1\ndisturbances: {replay: rec.npz}\n"
                       f"controller: {EXPERIMENTS.parent / 'controllers' / 'cra-pid-k1.yaml'}\n")
-    for exp, expected in [(EXPERIMENTS / "ieej-ds-example.yaml", "'ieej-ds' problem"),
+    for exp, expected in [(EXPERIMENTS / "ieej-ds-example.yaml",
+                           "hddbench tune needs a predictor (an analytic model of its figures); "
+                           "problem 'ieej-ds'"),
                           (replay, "tune needs a generated disturbance set")]:
         res = runner.invoke(app, ["tune", str(exp), "--vary", "controller.tau=1e-3:3e-3",
                                   "--out", str(tmp_path / "t")])

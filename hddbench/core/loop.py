@@ -46,7 +46,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from ..problems.nss_common.plants import Plant
+from ..core.plant import Plant
 from .controller import Controller
 from .lifting import merge_boundaries
 from .memo import cached_discretise_period

@@ -28,7 +28,7 @@ from ...errors import ConfigError
 from ...results import now_iso
 from .disturbances import IeejDisturbanceConfig, IeejDisturbances, generate
 from .evaluation import IEEJ_FIGURES, Window, evaluation_window, figures
-from .plants import FAST_STEPS
+from .plants import FAST_STEPS, load_ieej_plant_set
 
 __all__ = ["ieej_loops", "ieej_inputs", "run_ieej", "run_problem", "IEEJ_BLOCK"]
 
@@ -95,7 +95,8 @@ def run_ieej(
     started = now_iso()
     t0 = time.perf_counter()
     plants = cfg.plants
-    ctrl = controller if controller is not None else design_controller(cfg.controller, plants)
+    ctrl = (controller if controller is not None
+            else design_controller(cfg.controller, plants, load_ieej_plant_set))
     with threadpool_limits(limits=1, user_api="blas"):  # small LAPACK calls: one thread is fastest
         loops = ieej_loops(plants, ctrl)  # checks actuators and outputs before any drawing
         for lp in loops:

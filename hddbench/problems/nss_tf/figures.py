@@ -48,17 +48,10 @@ def run_data(run: Run) -> RunData:
     from .run import design_record, pes_arrays
 
     out = run.output
-    problem = out.config.plants.problem
-    if problem != "nss":
-        raise ConfigError(
-            f"in-memory figures are drawn for NSS runs; this run is of the '{problem}' problem: "
-            "save it (run.save(folder)) and read its report.md and figures",
-            "hddbench.problems.nss_tf.figures",
-        )
     if out.analysis is None:
         raise ConfigError(
             "figures need the loop analysis: evaluate (or run) with analyse=True",
-            "hddbench.problems.nss_tf.figures",
+            "hddbench.figures",
         )
     nominal = out.analysis.nominal
 

@@ -72,9 +72,7 @@ long simulation.  Unstable cases (spectral radius of F >= 1) get no figures, as 
 
 from __future__ import annotations
 
-import sys
 import time
-import types
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -601,17 +599,9 @@ def check_predictable(cfg: Any, command: str) -> None:
     Raises
     ------
     ConfigError
-        A plant set of another problem than NSS track following, or replayed disturbances
-        (recorded sequences have no noise model).
+        Replayed disturbances (recorded sequences have no noise model).  Experiments of other
+        problems are refused before, by :func:`hddbench.problem.require`.
     """
-    problem = getattr(cfg.plants, "problem", "nss")
-    if problem != "nss":
-        raise ConfigError(
-            f"{command} predicts the NSS track-following figures from their disturbance model; "
-            f"plant set '{cfg.plants.name}' is of the '{problem}' problem: simulate it instead",
-            cfg.source,
-            "plant",
-        )
     if cfg.replay_path is not None or cfg.disturbances is None:
         raise ConfigError(
             f"{command} needs a generated disturbance set (recorded sequences have no noise "
@@ -669,16 +659,3 @@ def predict_experiment(
     metrics["phases"] = phases
     metrics["seeds"] = list(seeds) if phases == "seeds" else []
     return Prediction(metrics, cases, time.perf_counter() - t0)
-
-
-class _CallableModule(types.ModuleType):
-    """This module, callable: ``hddbench.predict(experiment, ...)`` is
-    :func:`hddbench.api.predict` (the package attribute is this submodule once imported)."""
-
-    def __call__(self, experiment: Any, **kwargs: Any) -> Any:
-        from ...api import predict
-
-        return predict(experiment, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule

@@ -6,9 +6,7 @@ Each stage is a plain function that tests call directly; the CLI only parses and
 from __future__ import annotations
 
 import csv
-import sys
 import time
-import types
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,16 +45,19 @@ __all__ = [
 METRIC_COLUMNS = ("nrpe_3sigma", "rpe_pp", "pes_3sigma", "tpe_pp", "position_3sigma")
 
 
-def design_controller(spec: ControllerSpec, plants: PlantSet | None = None) -> Controller:
+def design_controller(
+    spec: ControllerSpec, plants: PlantSet | None = None,
+    resolve: Callable[[str], PlantSet] | None = None,
+) -> Controller:
     """Run the designer of ``spec.kind`` on its design plant set (or ``plants``).
 
-    The designer sees ``spec.design_plant`` when the controller file names one, else the
-    experiment's plant set, else ``nss-v1``.
+    The designer sees ``spec.design_plant`` when the controller file names one (built by
+    ``resolve``, default the NSS plant sets), else the experiment's plant set, else ``nss-v1``.
     """
     from ...controllers.kinds import controller_kind
 
     design_plants = (
-        load_plant_set(spec.design_plant)
+        (resolve or load_plant_set)(spec.design_plant)
         if spec.design_plant
         else plants
         if plants is not None
@@ -211,15 +212,12 @@ def run_experiment(
     estimated before any work and refused past ``max_memory`` (bytes or ``"8GiB"``; default
     half the machine's RAM) with :class:`hddbench.limits.MemoryLimitError`.
 
-    A plant set of another benchmark problem (``PlantSet.problem``, e.g. the IEEJ dual-stage
-    benchmark) runs the same stages with that problem's inputs, window and figures
-    (:mod:`hddbench.problems`).
+    Experiments of another problem run through that problem's ``run``
+    (:func:`hddbench.problems.get`).
     """
     if keep not in KEEP_SIGNALS:
         raise ConfigError(f"unknown signals '{keep}' (allowed: {', '.join(KEEP_SIGNALS)})",
                           "--signals")
-    if cfg.plants.problem != "nss":
-        return _run_problem(cfg, controller, progress, keep_control, analyse)
     started = now_iso()
     t0 = time.perf_counter()
     plants = cfg.plants
@@ -279,25 +277,6 @@ def run_experiment(
     return RunOutput(
         cfg, ctrl, loops, res, metrics, per_seed, started, time.perf_counter() - t0, analysis, ev
     )
-
-
-def _run_problem(
-    cfg: RunConfig,
-    controller: Controller | None,
-    progress: Callable[[int, int], None] | None,
-    keep_control: bool,
-    analyse: bool,
-) -> RunOutput:
-    """:func:`run_experiment` for a plant set of another problem (hddbench.problems)."""
-    import importlib
-
-    from .. import PROBLEMS
-
-    mod = importlib.import_module(PROBLEMS[cfg.plants.problem] + ".run")
-    out: RunOutput = mod.run_problem(
-        cfg, controller=controller, progress=progress, keep_control=keep_control, analyse=analyse
-    )
-    return out
 
 
 def _metrics_csv(path: Path, metrics: dict[str, Any]) -> None:
@@ -391,20 +370,3 @@ def write_run(
             ),
         )
     return out_dir
-
-
-class _CallableModule(types.ModuleType):
-    """This module, callable: ``hddbench.run(experiment, ...)`` is :func:`hddbench.api.run`.
-
-    The package attribute ``hddbench.problems.nss_tf.run`` is this submodule once it is imported,
-    so the public
-    function of that name is reached by calling the module.
-    """
-
-    def __call__(self, experiment: Any, **kwargs: Any) -> Any:
-        from ...api import run
-
-        return run(experiment, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule

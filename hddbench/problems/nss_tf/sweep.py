@@ -1,4 +1,4 @@
-"""The NSS benchmark's sweep hooks (:class:`~hddbench.tasks.sweep.problem.SweepProblem`).
+"""The NSS benchmark's sweep hooks (:class:`~hddbench.problem.SweepHooks`).
 
 Cases: :func:`hddbench.tasks.sweep.cases.expand_cases` (modal factors, loop gain); loop and
 evaluation
@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from ...config import RunConfig
 from ...core.metrics import evaluation_start
+from ...problem import SweepHooks
 from ...tasks.sweep.cases import expand_cases
 from ...tasks.sweep.compute import SWEEP_METRICS, SweepContext, close_nss, evaluate_nss
-from ...tasks.sweep.problem import SweepProblem
 
 __all__ = ["SWEEP_PROBLEM"]
 
@@ -30,4 +30,4 @@ def _context(cfg: RunConfig) -> tuple[SweepContext, list[int]]:
 
 
 #: The NSS benchmark's hooks.
-SWEEP_PROBLEM = SweepProblem("nss", SWEEP_METRICS, expand_cases, _context, close_nss, evaluate_nss)
+SWEEP_PROBLEM = SweepHooks(SWEEP_METRICS, expand_cases, _context, close_nss, evaluate_nss)

@@ -19,15 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from ...core.plant import ModalParameters, Plant, PlantSet
 from ...errors import ConfigError
 from ...perturbation import PerturbationSpec, Spread, Target
-from ...problems.nss_common.plants import (
-    ModalParameters,
-    Plant,
-    PlantSet,
-    load_plant_set,
-    perturbed_modal_plant,
-)
+from ...problems.nss_common.plants import load_plant_set, perturbed_modal_plant
 
 __all__ = ["ModalBase", "SweepCase", "expand_cases", "MC_STREAM", "MAX_CASES"]
 

@@ -26,9 +26,9 @@ from numpy.typing import NDArray
 from ...core.controller import Controller
 from ...core.loop import ClosedLoop, close_loop
 from ...core.metrics import pes_metrics, position_3sigma
+from ...core.plant import Plant
 from ...core.simulate import simulate_loops
 from ...core.timing import Timing
-from ...problems.nss_common.plants import Plant
 from .cases import SweepCase
 
 __all__ = ["SweepContext", "ChunkResult", "compute_chunk", "close_nss", "evaluate_nss", "STATUSES",
@@ -61,7 +61,7 @@ class SweepContext:
         Threads of the engine within one chunk (None: every core; a worker process of a
         parallel executor uses 1, being one core itself).  The figures do not depend on it.
     problem : str
-        The problem whose hooks build, simulate and evaluate a case
+        The registered problem whose hooks build, simulate and evaluate a case
         (:func:`hddbench.tasks.sweep.problem.sweep_problem`).
     window : object, optional
         The problem's evaluation window (the IEEJ problem's; None for NSS).
@@ -74,7 +74,7 @@ class SweepContext:
     grid_points: int
     engine: str = "blocked"
     engine_workers: int | None = None
-    problem: str = "nss"
+    problem: str = "nss-tf"
     window: Any = None
 
 

@@ -121,13 +121,7 @@ def plan_sweep(cfg: RunConfig, spec: PerturbationSpec,
 
     if chunk_size < 1:
         raise ConfigError(f"--chunk-size {chunk_size}: must be >= 1", "--chunk-size")
-    if cfg.plants.problem == "nss" and getattr(cfg.disturbances, "name", "nss") == "ieej-ds":
-        raise ConfigError(
-            f"sweeps of the NSS benchmark's modal plants use its disturbances; experiment "
-            f"'{cfg.name}' combines them with the ieej-ds disturbance set", cfg.source,
-            "disturbances",
-        )
-    problem = sweep_problem(cfg.plants.problem, cfg.source)
+    problem = sweep_problem(cfg.problem, cfg.source)
     cases = tuple(problem.expand(spec, cfg.plants))
     plan = SweepPlan(cfg, spec, cases, int(chunk_size), "")
     return SweepPlan(cfg, spec, cases, int(chunk_size), config_hash(plan.resolved()))
@@ -135,7 +129,7 @@ def plan_sweep(cfg: RunConfig, spec: PerturbationSpec,
 
 def _context(cfg: RunConfig) -> tuple[SweepContext, list[int]]:
     """The problem's shared context (controller, disturbances, window) and the seeds."""
-    return sweep_problem(cfg.plants.problem, cfg.source).context(cfg)
+    return sweep_problem(cfg.problem, cfg.source).context(cfg)
 
 
 def _write_folder(plan: SweepPlan, out_dir: Path, force: bool, ctx: SweepContext,

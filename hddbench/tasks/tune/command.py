@@ -36,12 +36,15 @@ def run_tune_command(
     err_console: Console,
 ) -> None:
     """The body of ``hddbench tune`` (errors propagate to the CLI's ``user_errors``)."""
-    from ...config import load_experiment
+    from ... import problems
     from ...output_folders import default_folder, reserve
-    from ...problems.nss_tf.predict import check_predictable
+    from ...problem import require
 
-    cfg = load_experiment(experiment).with_simulation(revolutions=revolutions, seeds=seeds)
-    check_predictable(cfg, "tune")
+    problem = problems.for_experiment(experiment)
+    predictor = require(problem, "predictor", "hddbench tune", str(experiment), "plant")
+    cfg = problem.configure(problem.load_experiment(experiment), revolutions=revolutions,
+                            seeds=seeds)
+    predictor.check(cfg, "tune")
     if not vary:
         raise ConfigError("give at least one --vary KEY=LO:HI", "--vary")
     data = controller_data(cfg)

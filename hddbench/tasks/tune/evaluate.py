@@ -120,18 +120,17 @@ class Evaluator:
     def __init__(
         self, cfg: Any, space: SearchSpace, objective: Objective, constraints: list[Constraint]
     ):
-        from ...problems.nss_tf.predict import evaluation_window, noise_model, rro_model
+        from ... import problems
+        from ...problem import require
 
         self.cfg = cfg
         self.space = space
         self.objective = objective
         self.constraints = list(constraints)
-        timing = cfg.plants.timing
-        spec = cfg.disturbances.to_spec()
-        sim = cfg.simulation
-        self._noise = noise_model(spec, timing)
-        self._rro = rro_model(spec, timing, range(sim.seed, sim.seed + sim.seeds))
-        self._window = evaluation_window(timing, sim.revolutions)
+        predictor = require(problems.get(cfg.problem), "predictor", "hddbench tune", cfg.source,
+                            "plant")
+        self._metrics = predictor.metrics
+        self._model = predictor.model(cfg)  # the disturbance model and window, built once
         metrics = {objective.metric, *(c.metric for c in self.constraints)}
         self._need_margins = bool(metrics & set(MARGIN_METRICS))
         self._need_prediction = bool(metrics - set(MARGIN_METRICS))
@@ -182,7 +181,6 @@ class Evaluator:
         """Figures of the stable cases by metric, the largest spectral radius, cases, stable."""
         import warnings
 
-        from ...problems.nss_tf.predict import predict_loops
         from ...problems.nss_tf.run import design_controller
 
         cfg = self.cfg
@@ -197,8 +195,8 @@ class Evaluator:
         stable = [lp for lp in loops if lp.stable]
         per_case: dict[str, list[float]] = {}
         if stable and self._need_prediction:
-            pred = predict_loops(stable, self._noise, self._rro, self._window)
-            for m in ("nrpe_3sigma", "rpe_pp", "pes_3sigma", "position_3sigma"):
+            pred = self._model(stable)
+            for m in self._metrics:
                 per_case[m] = [p[m] for p in pred]
         if stable and self._need_margins:
             marg = [loop_margins(lp, timing.sample_time) for lp in stable]

@@ -1,0 +1,110 @@
+"""Every experiment of configs/experiments/ run briefly here and at another commit: same figures?
+
+``python tests/compare_with_commit.py [--commit f8e3498] [--only GLOB] [--keep DIR]`` checks
+out ``--commit`` into a temporary git worktree, runs ``hddbench simulate`` on each experiment
+YAML (``configs/experiments/**/*.yaml``) with short overrides in both trees (a fresh process each,
+``PYTHONPATH`` set to the tree), and compares the run folders: ``metrics.json`` and
+``metrics.csv`` as text, the arrays of every ``.npz`` bit for bit, every ``.png`` byte for byte.
+``run.json`` (times, commit) and ``report.md``'s provenance header are not compared.
+
+Prints one line per experiment (``same`` / what differs) and exits 1 if any differs.  The commit
+before the problems-as-peers restructuring is f8e3498.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+#: short runs: the overrides each kind of experiment accepts
+TRACK = ["--revolutions", "30", "--cases", "0,1"]
+SEEK = ["--cases", "0,1"]
+IEEJ = ["--revolutions", "14", "--cases", "0,4"]
+
+
+def _overrides(path: Path) -> list[str]:
+    text = path.read_text()
+    if "task: seek" in text:
+        return SEEK
+    if "ieej-ds" in text:
+        return IEEJ
+    return TRACK
+
+
+def _simulate(tree: Path, experiment: Path, out: Path) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": str(tree), "MPLBACKEND": "Agg"}
+    return subprocess.run(
+        [sys.executable, "-m", "hddbench", "simulate", str(experiment), "--out", str(out),
+         *_overrides(experiment)],
+        cwd=tree, env=env, capture_output=True, text=True, check=False,
+    )
+
+
+def _differences(a: Path, b: Path) -> list[str]:
+    names = {p.relative_to(a) for p in a.rglob("*") if p.is_file()}
+    other = {p.relative_to(b) for p in b.rglob("*") if p.is_file()}
+    out = [f"only in one: {sorted(map(str, names ^ other))}"] if names != other else []
+    for rel in sorted(names & other):
+        pa, pb = a / rel, b / rel
+        if rel.name in ("run.json", "report.md", ".hddbench-output"):
+            continue
+        if rel.suffix == ".npz":
+            za, zb = np.load(pa, allow_pickle=False), np.load(pb, allow_pickle=False)
+            if set(za.files) != set(zb.files) or any(
+                za[k].tobytes() != zb[k].tobytes() or za[k].shape != zb[k].shape
+                for k in za.files
+            ):
+                out.append(str(rel))
+        elif pa.read_bytes() != pb.read_bytes():
+            out.append(str(rel))
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--commit", default="f8e3498")
+    ap.add_argument("--only", default="*", help="glob on the experiment path")
+    ap.add_argument("--keep", type=Path, default=None, help="keep the run folders here")
+    args = ap.parse_args()
+    experiments = sorted(p for p in (REPO / "configs" / "experiments").rglob("*.yaml")
+                         if fnmatch.fnmatch(str(p.relative_to(REPO)), args.only))
+    failed = 0
+    with tempfile.TemporaryDirectory(prefix="hddbench-compare-") as tmp:
+        old = Path(tmp) / "old"
+        subprocess.run(["git", "worktree", "add", "--detach", str(old), args.commit],
+                       cwd=REPO, check=True, capture_output=True)
+        root = args.keep or Path(tmp) / "runs"
+        try:
+            for exp in experiments:
+                rel = exp.relative_to(REPO)
+                name = str(rel).replace("/", "_").removesuffix(".yaml")
+                a, b = root / "old" / name, root / "new" / name
+                ra = _simulate(old, old / rel, a)
+                rb = _simulate(REPO, exp, b)
+                if ra.returncode or rb.returncode:
+                    same = ra.returncode == rb.returncode
+                    print(f"{rel}: exit {ra.returncode} at {args.commit}, {rb.returncode} here"
+                          + ("" if same else "  DIFFERENT"))
+                    failed += not same
+                    continue
+                diff = _differences(a, b)
+                print(f"{rel}: " + ("same" if not diff else "DIFFERENT: " + ", ".join(diff)))
+                failed += bool(diff)
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(old)], cwd=REPO,
+                           check=False, capture_output=True)
+    print(f"{len(experiments) - failed} of {len(experiments)} experiments the same as "
+          f"{args.commit}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
