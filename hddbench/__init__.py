@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 #: public name -> module that defines it
 _LAZY = {
     "evaluate": "hddbench.api",
+    "limit": "hddbench.api",
     "design": "hddbench.api",
     "save_design": "hddbench.api",
     "load_plant_set": "hddbench.api",
@@ -44,6 +45,7 @@ __all__ = [
     "evaluate",
     "run",
     "predict",
+    "limit",
     "design",
     "save_design",
     "load_plant_set",
@@ -62,18 +64,25 @@ __all__ = [
 if TYPE_CHECKING:  # pragma: no cover
     __version__: str
     from . import controllers
-    from .api import Run, design, evaluate, figures, load_plant_set, predict, run, save_design
+    from .api import (
+        Run,
+        design,
+        evaluate,
+        figures,
+        limit,
+        load_plant_set,
+        predict,
+        run,
+        save_design,
+    )
     from .core.controller import Controller, HoldSchedule
     from .errors import ConfigError, DesignError, HddbenchError, ResultsError, SimulationError
 
 
 def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    from .version import version
 
-    try:
-        return version("hddbench")
-    except PackageNotFoundError:  # pragma: no cover - a source tree without install
-        return "0.0.0+unknown"
+    return version()
 
 
 def __getattr__(name: str) -> Any:

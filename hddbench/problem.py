@@ -160,8 +160,8 @@ class Problem:
         ``sweep() -> SweepHooks`` (loaded on use); ``predictor``: a :class:`Predictor`;
         ``figures(outcome) -> {name: matplotlib Figure}``; ``memory(exp, options) -> bytes``.
     print_table : callable, optional
-        ``print_table(outcome, console, err_console)``: its summary on the terminal (default:
-        the cases x figures table).
+        ``print_table(outcome, console, err_console, fmt)``: its summary in ``--format``
+        ``fmt`` (default: the cases x figures table).
     describe : callable, optional
         ``describe(exp) -> str``: what a run of it simulates, for titles (default: its cases).
     sweep_command : callable, optional
@@ -190,7 +190,7 @@ class Problem:
     predictor: Predictor | None = None
     figures: Callable[[Any], Mapping[str, Any]] | None = None
     memory: Callable[[Any, dict[str, Any]], int] | None = None
-    print_table: Callable[[Any, Any, Any], None] | None = None
+    print_table: Callable[..., None] | None = None
     describe: Callable[[Any], str] | None = None
     sweep_command: Callable[..., None] | None = None
 

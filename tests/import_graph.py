@@ -21,7 +21,7 @@ _MODULE_STRING = re.compile(r"^hddbench(\.[A-Za-z_][A-Za-z0-9_]*)+(:[A-Za-z_][A-
 #: layer of a module, bottom first: a module may import its own layer and the ones below
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("base", ("errors", "cells", "registry", "results", "output_folders", "npz_files",
-              "limits", "version", "cli_errors")),
+              "limits", "version", "cli_errors", "tables", "user_cache")),
     ("core", ("core",)),
     ("controllers", ("controllers",)),
     ("toolkit", ("config", "feedback", "outcome", "perturbation", "reporting", "problem")),
@@ -103,8 +103,8 @@ def graph(root: Path = PACKAGE) -> tuple[dict[str, set[str]], dict[str, set[str]
 
             def visit_Constant(self, node: ast.Constant) -> None:
                 if isinstance(node.value, str) and _MODULE_STRING.match(node.value):
-                    t = resolve(node.value.partition(":")[0])
-                    if t and t != self.m:
+                    t = node.value.partition(":")[0]  # a module's exact name, not a label
+                    if t in mods and t != self.m:
                         strings[self.m].add(t)
 
         Visitor().visit(ast.parse(path.read_text(encoding="utf-8")))

@@ -11,7 +11,7 @@ import import_graph as g
 #: imports that still run up a layer (each one a known piece of the restructuring still to do;
 #: the list may only shrink): the NSS experiment model in config.py, the NSS plant tables the
 #: sdhinf designer rebuilds its design model from, the NSS disturbances the core's memo and
-#: analysis reach, the package version, and the sweep cases/context the problems' hooks use.
+#: analysis reach, and the sweep cases/context the problems' hooks use.
 KNOWN_UPWARD = {
     "hddbench.config -> hddbench.problems.nss_common.disturbances",
     "hddbench.config -> hddbench.problems.nss_common.plants",
@@ -19,14 +19,11 @@ KNOWN_UPWARD = {
     "hddbench.controllers.sdhinf.design_model -> hddbench.problems.nss_common.plants",
     "hddbench.core.analysis -> hddbench.problems.nss_common.disturbances",
     "hddbench.core.memo -> hddbench.problems.nss_common.disturbances",
-    "hddbench.errors -> hddbench",
-    "hddbench.output_folders -> hddbench",
     "hddbench.problems.ieej_ds.sweep -> hddbench.tasks.sweep.cases",
     "hddbench.problems.ieej_ds.sweep -> hddbench.tasks.sweep.compute",
     "hddbench.problems.nss_seek.sweep -> hddbench.tasks.sweep.cases",
     "hddbench.problems.nss_tf.sweep -> hddbench.tasks.sweep.cases",
     "hddbench.problems.nss_tf.sweep -> hddbench.tasks.sweep.compute",
-    "hddbench.tasks.sweep.runner -> hddbench",
 }
 #: imports of one problem package from another (the NSS run folder, feedback design and report
 #: helpers that still live in nss_tf; the list may only shrink)
@@ -78,9 +75,11 @@ def test_no_new_circles():
     assert len(found) <= len(KNOWN_CIRCLES)
     # the registry's strings close no circle: only the package face and the registry name modules
     namers = {m for m, t in strings.items() if t}
-    assert namers <= {"hddbench", "hddbench.problems", "hddbench.controllers.kinds",
-                      "hddbench.problems.nss_tf.figures"}
-    assert len(g.circles(both)) <= 1  # the package face's lazy names and what imports it
+    assert namers <= {"hddbench", "hddbench.problems", "hddbench.controllers.kinds"}
+    # the lazy names of the package face and the controller kinds close no circle; the registry's
+    # close one, through the problems' sweep hooks importing tasks/sweep (KNOWN_UPWARD)
+    extra = [c for c in g.circles(both) if c not in found]
+    assert len(extra) <= 1 and all("hddbench.tasks.sweep.compute" in c for c in extra)
 
 
 def test_no_new_upward_imports_and_no_problem_imports_another():

@@ -195,7 +195,9 @@ class ToyReport:
             lines = [f"- {Path(d).name}: worst {v:.6g}"
                      for d, v in zip(folders, worst, strict=True)]
             (tmp / "compare.md").write_text("# toy-di comparison\n\n" + "\n".join(lines) + "\n")
-        return Path(out)
+            (tmp / "compare.csv").write_text("run,toy_pes_3sigma worst [track]\n" + "".join(
+                f"{Path(d).name},{v!r}\n" for d, v in zip(folders, worst, strict=True)))
+        return Path(out) / "compare.md"
 
 
 PROBLEM = Problem(

@@ -62,12 +62,12 @@ def _save(outcome: Any, folder: Path, force: bool = False, report: bool | None =
     return write_seek_run(outcome, Path(folder), force=force, report=report is not False)
 
 
-def _print_table(outcome: Any, console: Any, err_console: Any) -> None:
+def _print_table(outcome: Any, console: Any, err_console: Any, fmt: str = "table") -> None:
     from .command import print_seek_table
 
     cfg = outcome.config
     print_seek_table(outcome.metrics, f"{cfg.name} (seek, {len(cfg.plants)} cases, "
-                     f"{outcome.elapsed_s:.2f} s)", console, err_console)
+                     f"{outcome.elapsed_s:.2f} s)", console, err_console, fmt)
 
 
 class _Report:

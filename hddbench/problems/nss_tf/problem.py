@@ -124,6 +124,12 @@ class NssTfPredictor:
                 **options: Any) -> Any:
         from .predict import predict_experiment
 
+        if options.pop("budget", False):  # the PES budget and the minimum-variance limit
+            from .budget import predict_with_budget
+            from .run import design_controller
+
+            ctrl = controller or design_controller(exp.controller, exp.plants)
+            return predict_with_budget(exp, ctrl, **options)
         return predict_experiment(exp, loops=loops, controller=controller, **options)
 
 

@@ -73,9 +73,9 @@ class SweepPlan:
 
     def resolved(self) -> dict[str, Any]:
         """What the key hashes."""
-        from ... import __version__
+        from ...version import version
 
-        return {"sweep_format": SWEEP_FORMAT, "hddbench": __version__,
+        return {"sweep_format": SWEEP_FORMAT, "hddbench": version(),
                 "experiment": self.config.resolved(), "perturbation": self.spec.canonical(),
                 "chunk_size": self.chunk_size}
 
