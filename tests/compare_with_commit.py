@@ -1,9 +1,9 @@
 """Every experiment of configs/experiments/ run briefly here and at another commit: same figures?
 
-``python tests/compare_with_commit.py [--commit f8e3498] [--only GLOB] [--keep DIR]`` checks
-out ``--commit`` into a temporary git worktree, runs ``hddbench simulate`` on each experiment
-YAML (``configs/experiments/**/*.yaml``) with short overrides in both trees (a fresh process each,
-``PYTHONPATH`` set to the tree), and compares the run folders: ``metrics.json`` and
+``python tests/compare_with_commit.py [--commit f8e3498] [--only GLOB] [--keep DIR]`` unpacks
+``--commit`` (``git archive``) into a temporary folder, runs ``hddbench simulate`` on each
+experiment YAML (``configs/experiments/**/*.yaml``) with short overrides in both trees (a fresh
+process each, ``PYTHONPATH`` set to the tree), and compares the run folders: ``metrics.json`` and
 ``metrics.csv`` as text, the arrays of every ``.npz`` bit for bit, every ``.png`` byte for byte.
 ``run.json`` (times, commit) and ``report.md``'s provenance header are not compared.
 
@@ -79,28 +79,29 @@ def main() -> int:
     failed = 0
     with tempfile.TemporaryDirectory(prefix="hddbench-compare-") as tmp:
         old = Path(tmp) / "old"
-        subprocess.run(["git", "worktree", "add", "--detach", str(old), args.commit],
-                       cwd=REPO, check=True, capture_output=True)
+        old.mkdir()
+        archive = subprocess.run(["git", "archive", "--format=tar", args.commit], cwd=REPO,
+                                 check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(old)], input=archive, check=True)
         root = args.keep or Path(tmp) / "runs"
-        try:
-            for exp in experiments:
-                rel = exp.relative_to(REPO)
-                name = str(rel).replace("/", "_").removesuffix(".yaml")
-                a, b = root / "old" / name, root / "new" / name
-                ra = _simulate(old, old / rel, a)
-                rb = _simulate(REPO, exp, b)
-                if ra.returncode or rb.returncode:
-                    same = ra.returncode == rb.returncode
-                    print(f"{rel}: exit {ra.returncode} at {args.commit}, {rb.returncode} here"
-                          + ("" if same else "  DIFFERENT"))
-                    failed += not same
-                    continue
-                diff = _differences(a, b)
-                print(f"{rel}: " + ("same" if not diff else "DIFFERENT: " + ", ".join(diff)))
-                failed += bool(diff)
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(old)], cwd=REPO,
-                           check=False, capture_output=True)
+        for exp in experiments:
+            rel = exp.relative_to(REPO)
+            name = str(rel).replace("/", "_").removesuffix(".yaml")
+            a, b = root / "old" / name, root / "new" / name
+            if not (old / rel).exists():
+                print(f"{rel}: new since {args.commit} (not compared)")
+                continue
+            ra = _simulate(old, old / rel, a)
+            rb = _simulate(REPO, exp, b)
+            if ra.returncode or rb.returncode:
+                same = ra.returncode == rb.returncode
+                print(f"{rel}: exit {ra.returncode} at {args.commit}, {rb.returncode} here"
+                      + ("" if same else "  DIFFERENT"))
+                failed += not same
+                continue
+            diff = _differences(a, b)
+            print(f"{rel}: " + ("same" if not diff else "DIFFERENT: " + ", ".join(diff)))
+            failed += bool(diff)
     print(f"{len(experiments) - failed} of {len(experiments)} experiments the same as "
           f"{args.commit}")
     return 1 if failed else 0
