@@ -4,7 +4,8 @@
 ``--commit`` (``git archive``) into a temporary folder, runs ``hddbench simulate`` on each
 experiment YAML (``configs/experiments/**/*.yaml``) with short overrides in both trees (a fresh
 process each, ``PYTHONPATH`` set to the tree), and compares the run folders: ``metrics.json`` and
-``metrics.csv`` as text, the arrays of every ``.npz`` bit for bit, every ``.png`` byte for byte.
+``metrics.csv`` as text, the arrays of every ``.npz`` and ``.mat`` bit for bit, every ``.png``
+byte for byte.
 ``run.json`` (times, commit) and ``report.md``'s provenance header are not compared.
 
 Prints one line per experiment (``same`` / what differs) and exits 1 if any differs.  The commit
@@ -48,6 +49,18 @@ def _simulate(tree: Path, experiment: Path, out: Path) -> subprocess.CompletedPr
     )
 
 
+def _same(x: object, y: object) -> bool:
+    """Bit-equal arrays, also inside the object and struct arrays of a ``.mat`` file."""
+    x, y = np.asarray(x), np.asarray(y)
+    if x.shape != y.shape or x.dtype != y.dtype:
+        return False
+    if x.dtype.names:
+        return all(_same(x[n], y[n]) for n in x.dtype.names)
+    if x.dtype == object:
+        return all(_same(p, q) for p, q in zip(x.ravel(), y.ravel(), strict=True))
+    return x.tobytes() == y.tobytes()
+
+
 def _differences(a: Path, b: Path) -> list[str]:
     names = {p.relative_to(a) for p in a.rglob("*") if p.is_file()}
     other = {p.relative_to(b) for p in b.rglob("*") if p.is_file()}
@@ -62,6 +75,13 @@ def _differences(a: Path, b: Path) -> list[str]:
                 za[k].tobytes() != zb[k].tobytes() or za[k].shape != zb[k].shape
                 for k in za.files
             ):
+                out.append(str(rel))
+        elif rel.suffix == ".mat":  # its header holds the time it was written
+            from scipy.io import loadmat
+
+            ma, mb = loadmat(pa), loadmat(pb)
+            keys = {k for k in (*ma, *mb) if not k.startswith("__")}
+            if any(k not in ma or k not in mb or not _same(ma[k], mb[k]) for k in keys):
                 out.append(str(rel))
         elif pa.read_bytes() != pb.read_bytes():
             out.append(str(rel))
