@@ -93,6 +93,8 @@ def main() -> int:
     ap.add_argument("--commit", default="f8e3498")
     ap.add_argument("--only", default="*", help="glob on the experiment path")
     ap.add_argument("--keep", type=Path, default=None, help="keep the run folders here")
+    ap.add_argument("--here", default=None,
+                    help="compare this commit (unpacked too) instead of the working tree")
     args = ap.parse_args()
     experiments = sorted(p for p in (REPO / "configs" / "experiments").rglob("*.yaml")
                          if fnmatch.fnmatch(str(p.relative_to(REPO)), args.only))
@@ -103,6 +105,13 @@ def main() -> int:
         archive = subprocess.run(["git", "archive", "--format=tar", args.commit], cwd=REPO,
                                  check=True, capture_output=True).stdout
         subprocess.run(["tar", "-x", "-C", str(old)], input=archive, check=True)
+        here = REPO
+        if args.here:
+            here = Path(tmp) / "here"
+            here.mkdir()
+            archive = subprocess.run(["git", "archive", "--format=tar", args.here], cwd=REPO,
+                                     check=True, capture_output=True).stdout
+            subprocess.run(["tar", "-x", "-C", str(here)], input=archive, check=True)
         root = args.keep or Path(tmp) / "runs"
         for exp in experiments:
             rel = exp.relative_to(REPO)
@@ -112,7 +121,10 @@ def main() -> int:
                 print(f"{rel}: new since {args.commit} (not compared)")
                 continue
             ra = _simulate(old, old / rel, a)
-            rb = _simulate(REPO, exp, b)
+            if not (here / rel).exists():
+                print(f"{rel}: not at {args.here} (not compared)")
+                continue
+            rb = _simulate(here, here / rel, b)
             if ra.returncode or rb.returncode:
                 same = ra.returncode == rb.returncode
                 print(f"{rel}: exit {ra.returncode} at {args.commit}, {rb.returncode} here"
