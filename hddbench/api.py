@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 from .cells import UNSTABLE, cell, stable_cell, unstable_headline
 from .errors import ConfigError
 from .problems.nss_tf import figures  # hddbench.figures: the NSS track-following figures
+from .run_html import run_html
 from .tables import Column, DataTable
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -55,6 +56,41 @@ TABLE_COLUMNS = (
 _API_SOURCE = "hddbench.evaluate()"
 
 
+def _type_name(value: Any) -> str:
+    return "None" if value is None else type(value).__name__
+
+
+def _path_or_mapping(value: Any, caller: str, argument: str, what: str) -> None:
+    """Refuse (:class:`ConfigError` naming ``caller`` and ``argument``) anything but a path
+    (``str`` or ``os.PathLike``) or a mapping."""
+    if not isinstance(value, (str, Path, dict)):
+        raise ConfigError(f"{what}; got {_type_name(value)}", caller, argument)
+
+
+def _folder_argument(value: Any, caller: str, argument: str = "folder") -> Path:
+    """``value`` as a folder path, or a :class:`ConfigError` naming ``argument``."""
+    if isinstance(value, bool) or not isinstance(value, (str, Path)) or not str(value).strip():
+        raise ConfigError(f"give a folder path (str or pathlib.Path); got "
+                          f"{_type_name(value) if not isinstance(value, str) else repr(value)}",
+                          caller, argument)
+    return Path(value)
+
+
+def _options(caller: str, *, method: Any = None, progress: Any = None,
+             max_memory: Any = None) -> None:
+    """Refuse option arguments of the wrong type, naming them."""
+    if method is not None and not isinstance(method, str):
+        raise ConfigError(f"give a discretisation method name (e.g. 'zoh', 'tustin'); got "
+                          f"{_type_name(method)}", caller, "method")
+    if progress is not None and not callable(progress):
+        raise ConfigError(f"give a callable progress(done, total); got {_type_name(progress)}",
+                          caller, "progress")
+    if max_memory is not None and (isinstance(max_memory, bool)
+                                   or not isinstance(max_memory, (int, str))):
+        raise ConfigError(f"give a size in bytes or text such as '8GiB'; got "
+                          f"{_type_name(max_memory)}", caller, "max_memory")
+
+
 def load_plant_set(name: str) -> PlantSet:
     """A named plant set (``nss-v1``: 10 models x loop gains 1.0, 1.1, 0.9 = 30 cases, ...).
 
@@ -83,6 +119,10 @@ def load_plant_set(name: str) -> PlantSet:
     """
     from . import problems
 
+    if not isinstance(name, str):
+        raise ConfigError(f"give a plant set name (str, e.g. 'nss-v1'); got {_type_name(name)}"
+                          " (a selection mapping is an experiment's plant: key)",
+                          "hddbench.load_plant_set()", "name")
     return problems.plant_set(name)
 
 
@@ -168,6 +208,7 @@ class Run:
 
     def __init__(self, output: RunOutput, problem: str = "nss-tf"):
         self._output = output
+        self._folder: Path | None = None  # where save() last wrote the run folder
         self._problem = problem
 
     @property
@@ -243,7 +284,17 @@ class Run:
             f"{name} mean / worst {fig} {unit}>"
         )
 
+    @property
+    def folder(self) -> Path | None:
+        """The run folder :meth:`save` wrote (``None`` until then)."""
+        return self._folder
+
     # ----------------------------------------------------------------------------- views
+    def _repr_html_(self) -> str:
+        """The notebook view: stability first, the mean / worst / worst-case table, the folder."""
+        m = self._output.metrics
+        return run_html(m, self._title(), table_columns(m), _fmt, self._folder)
+
     def table(self, title: str | None = None, width: int = 100) -> str:
         """The CLI's table (cases, mean, worst; every figure in %TP) as plain text.
 
@@ -329,6 +380,7 @@ class Run:
         """
         from . import problems
 
+        folder = _folder_argument(folder, "Run.save")
         have = getattr(self._output, "analysis", True) is not None
         if report and not have:
             raise ConfigError(
@@ -337,7 +389,8 @@ class Run:
                 "Run.save",
                 "report",
             )
-        return problems.get(self._problem).save(self._output, Path(folder), force, report)
+        self._folder = problems.get(self._problem).save(self._output, Path(folder), force, report)
+        return self._folder
 
 
 def metrics_table(
@@ -368,13 +421,21 @@ def metrics_data(
 ) -> DataTable:
     """The table of :func:`metrics_table` as data (for ``--format csv|json|md``).
 
-    Rows: every case (``case``, ``stable``, the figures), then ``mean`` and ``worst`` over the
-    stable cases (their ``stable`` cell counts them, e.g. ``15/30``).  ``lead`` is
-    :func:`hddbench.cells.unstable_headline` when a case is unstable, a note lists those cases.
+    Parameters
+    ----------
+    metrics, title, columns
+        As for :func:`metrics_table`.
+
+    Returns
+    -------
+    hddbench.tables.DataTable
+        Rows: every case (``case``, ``stable``, the figures), then ``mean`` and ``worst`` over
+        the stable cases (their ``stable`` cell counts them, e.g. ``15/30``).  ``lead`` is
+        :func:`hddbench.cells.unstable_headline` when a case is unstable, a note lists those
+        cases.
     """
     own = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
-    shown = (TABLE_COLUMNS if own is None
-             else [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in own])
+    shown = table_columns(metrics)
     if columns is not None:
         shown = [(k, h) for k, h in shown if k in columns]
     caption = "all figures in %TP" if own is None else None
@@ -396,6 +457,14 @@ def metrics_data(
     if n_bad:
         t.notes.append(f"{UNSTABLE}: " + ", ".join(s["unstable_cases"]))
     return t
+
+
+def table_columns(metrics: dict[str, Any]) -> list[tuple[str, str]]:
+    """(key, header) of the figures a run's table shows: the NSS figures, or a problem's own."""
+    figures = metrics.get("figures")  # a problem's own figures (hddbench.problems), with units
+    if figures is None:
+        return list(TABLE_COLUMNS)
+    return [(k, f"{k} [{metrics.get('units', {}).get(k, '')}]") for k in figures]
 
 
 def _fmt(v: Any, digits: int = 3) -> str:
@@ -479,17 +548,22 @@ def _experiment_config(
             f"an experiment is a YAML path or a mapping, got {type(experiment).__name__}",
             caller,
         )
-    return problem.configure(cfg, revolutions=revolutions, seeds=seeds, cases=_cases_spec(cases))
+    return problem.configure(cfg, revolutions=revolutions, seeds=seeds,
+                             cases=_cases_spec(cases, caller))
 
 
-def _cases_spec(cases: Sequence[int] | str | None) -> str | None:
+def _cases_spec(cases: Sequence[int] | str | None, caller: str = _API_SOURCE) -> str | None:
     if cases is None:
         return None
     if isinstance(cases, str):
         return cases
-    if isinstance(cases, int):
+    if isinstance(cases, int) and not isinstance(cases, bool):
         return str(cases)
-    return ",".join(str(int(c)) for c in cases)
+    if isinstance(cases, (list, tuple)) and all(
+            isinstance(c, int) and not isinstance(c, bool) for c in cases):
+        return ",".join(str(c) for c in cases)
+    raise ConfigError(f"give case indices (a list of int, or text such as '0,3,7-9' or 'm01'); "
+                      f"got {_type_name(cases)}", caller, "cases")
 
 
 def run(
@@ -583,12 +657,24 @@ def predict(
     >>> 7.5 < p.metrics["cases"][0]["nrpe_3sigma"] < 8.7
     True
     """
+    cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
+    return predict_config(cfg, phases=phases, budget=budget)
+
+
+def predict_config(cfg: Any, *, phases: str = "seeds", budget: bool = False) -> Any:
+    """:func:`predict` of a loaded experiment, through its problem's predictor.
+
+    Raises
+    ------
+    ConfigError
+        A problem without a predictor, or an experiment its predictor has no model of.
+    """
     from . import problems
     from .problem import require
 
-    cfg = _experiment_config(experiment, revolutions, seeds, cases, "hddbench.predict()")
     predictor = require(problems.get(cfg.problem), "predictor", "hddbench.predict()", cfg.source,
                         "plant")
+    predictor.check(cfg, "predict")
     return predictor.predict(cfg, phases=phases, **({"budget": True} if budget else {}))
 
 
@@ -604,8 +690,8 @@ def limit(
 
     Per case and hold structure, the smallest NRPE 3sigma any linear causal controller with
     the experiment's sampling, delay and that many uniform hold segments reaches, and (with
-    ``intersample``) the smallest intersample position 3sigma (:mod:`hddbench.problems.nss_tf.
-    limit`).
+    ``intersample``) the smallest intersample position 3sigma
+    (:mod:`hddbench.problems.nss_tf.limit`).
 
     Parameters
     ----------
@@ -718,6 +804,7 @@ def evaluate(
     """
     from . import problems
 
+    _options(_API_SOURCE, method=method, progress=progress, max_memory=max_memory)
     if not isinstance(plant, (str, dict)):
         raise ConfigError(
             "give a plant set name (e.g. 'nss-v1'), a plant YAML path, or a selection "
@@ -765,6 +852,8 @@ def evaluate(
 def _load_config(config: str | Path | dict[str, Any]) -> tuple[dict[str, Any], str, Path]:
     from .config import load_yaml
 
+    _path_or_mapping(config, "hddbench.design()", "controller_config",
+                     "give a controller or experiment YAML path, or a mapping with kind")
     if isinstance(config, dict):
         return dict(config), "controller config", Path.cwd()
     path = Path(config)
@@ -840,6 +929,10 @@ def _every_plant_set() -> Any:
 def _plant_set(plant: str | dict[str, Any], source: str) -> PlantSet:
     from .config import PlantSelection, resolve_plant_set, validate
 
+    if not isinstance(plant, (str, dict)):
+        raise ConfigError("give a plant set name (e.g. 'nss-v1') or a selection {'set': ..., "
+                          f"'cases': [...], 'loop_gains': [...]}}; got {_type_name(plant)}",
+                          "hddbench.design()", "plant")
     cat = _every_plant_set()
     if isinstance(plant, dict):
         return resolve_plant_set(validate(PlantSelection, plant, source, "plant"), source,
@@ -907,6 +1000,7 @@ def save_design(
     from .problems.nss_tf.run import write_design
     from .results import atomic_directory
 
+    folder = _folder_argument(folder, "hddbench.save_design()")
     with atomic_directory(Path(folder), force, kind="design") as tmp:
         rec = write_design(tmp, controller, plants)
     return rec

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import json
 import os
 import sys
 from collections.abc import Callable
@@ -18,6 +19,7 @@ from rich.table import Table
 from .cells import UNSTABLE, cell
 from .cli_errors import PASS_THROUGH, OneLineErrorGroup, report_error
 from .errors import EXIT_REGRESSION
+from .limits import MAX_SEED, MAX_TUNE_BUDGET, MAX_TUNE_CANDIDATES
 from .tables import Column, DataTable, check_format, parse_cell, render
 
 app = typer.Typer(
@@ -48,8 +50,22 @@ def widen_for_logs(*consoles: Console) -> None:
             c.width = LOG_WIDTH
 
 
+def _print_version(value: bool) -> None:
+    """``--version``: print ``hddbench X.Y.Z`` and exit, before any other work."""
+    if value:
+        from . import __version__
+
+        console.print(f"hddbench {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _setup() -> None:
+def _setup(
+    version: bool = typer.Option(
+        False, "--version", is_eager=True, callback=_print_version,
+        help="Print the installed version and exit.",
+    ),
+) -> None:
     """Benchmark runner for HDD track-following servo control."""
     # Every matrix of the loop is small (tens of states): one BLAS thread per worker is far
     # faster than BLAS threads competing for the cores (simulate.py runs its own workers).
@@ -248,15 +264,19 @@ def predict(
     ),
     fmt: str = _FORMAT,
     fail_unstable: bool = _FAIL_ON_UNSTABLE,
+    force: bool = typer.Option(False, "--force", help="replace a --json file hddbench wrote"),
 ) -> None:
     """Expected NRPE 3σ, RPEpp, PES 3σ and position 3σ of every case, without simulating."""
     from . import problems
+    from .output_folders import check_file_target, write_file
     from .problem import require
 
     problem = problems.for_experiment(experiment)
     predictor = require(problem, "predictor", "hddbench predict", str(experiment), "plant")
     cfg = problem.configure(problem.load_experiment(experiment), revolutions=revolutions,
                             seeds=seeds, cases=cases)
+    if json_out is not None:
+        check_file_target(json_out, force, what="prediction file")
     ctrl = None
     if budget or budget_plot is not None:
         from .problems.nss_tf.run import design_controller  # the budget is NSS-TF's own
@@ -265,10 +285,14 @@ def predict(
         pred = predictor.predict(cfg, controller=ctrl, phases=phases, budget=True)
     else:
         pred = predictor.predict(cfg, phases=phases)
+    if problem.name != "nss-tf":  # another problem's predictor: its expectation over seeds
+        how = "the expectation over seeds"
+    else:
+        how = "RRO phases " + (f"of seeds {pred.metrics['seeds']}" if phases == "seeds"
+                               else "random")
     print_metrics_table(
         pred.metrics,
-        f"{cfg.name}: predicted ({cfg.simulation.revolutions} revolutions, RRO phases "
-        f"{'of seeds ' + str(pred.metrics['seeds']) if phases == 'seeds' else 'random'}, "
+        f"{cfg.name}: predicted ({cfg.simulation.revolutions} revolutions, {how}, "
         f"{pred.elapsed_s * 1e3:.0f} ms)",
         predictor.metrics,
         fmt=fmt,
@@ -276,16 +300,15 @@ def predict(
     if ctrl is not None:
         _print_budget(pred.metrics, cfg.name)
     if budget_plot is not None:
-        from .problems.nss_tf.budget import write_budget_plot
+        from .problems.nss_tf.budget_plot import write_budget_plot
 
         assert ctrl is not None
         write_budget_plot(budget_plot, cfg, ctrl, pred)
         console.print(f"wrote {budget_plot}")
     if json_out is not None:
-        from .results import write_json
-
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        write_json(json_out, pred.metrics)
+        record = {"written_by": "hddbench", "kind": "prediction", **pred.metrics}
+        write_file(json_out, json.dumps(record, indent=2, allow_nan=False) + "\n", force=force,
+                   what="prediction file")
         _info(fmt).print(f"wrote {json_out}")
     fail_on_unstable(fail_unstable, pred.metrics["summary"]["unstable_cases"],
                      len(pred.metrics["cases"]))
@@ -488,6 +511,14 @@ def _print_design(rec: dict[str, Any]) -> None:
         "iterations",
         "implementation",
         "gamma_returned",
+        "method",
+        "targets_hz",
+        "gains",
+        "decoupled_loops",
+        "margins",
+        "handoff_hz",
+        "handoff_phase_difference_deg",
+        "cases_stable",
     ):
         if key in rec:
             console.print(f"  {key}: {_compact(rec[key])}", highlight=False, soft_wrap=True)
@@ -688,18 +719,20 @@ def _print_outcome(outcome: Any, full: bool) -> None:
         ):
             summ.add_column(head, justify="left" if head in ("figure", "metric") else "right")
         for f in (f for f in cmp.figures if f.scope != "case"):
+            scale, unit = (1e6, "µs") if f.unit == "s" else (1.0, f.unit)  # the delay margin
             summ.add_row(
                 f.scope,
                 f.metric,
-                f.unit,
+                unit,
                 f.better,
-                _sig(f.baseline, 5),
-                _sig(f.run, 5),
+                _sig(None if f.baseline is None else f.baseline * scale, 5),
+                _sig(None if f.run is None else f.run * scale, 5),
                 _pct(f),
-                _sig(f.allowed, 3),
+                _sig(None if f.allowed is None else f.allowed * scale, 3),
                 cmp.verdict(f.status),
             )
-        console.print(summ)
+        if summ.row_count:
+            console.print(summ)
         by_case: dict[str, list[Any]] = {}
         for f in (f for f in cmp.figures if f.scope == "case"):
             by_case.setdefault(f.case, []).append(f)
@@ -809,7 +842,8 @@ def sweep(
     if problem.sweep_command is not None:  # a sweep of its own beside the runner (seek)
         problem.sweep_command(experiment, perturb, out=out, executor=executor, resume=resume,
                               chunk_size=chunk_size, force=force, plots=plots,
-                              revolutions=revolutions, seeds=seeds, console=console)
+                              revolutions=revolutions, seeds=seeds, console=console,
+                              max_memory=max_memory)
         return
     from .tasks.sweep.command import run_sweep_command
 
@@ -842,24 +876,58 @@ def tune(
     ),
     objective: str = typer.Option("nrpe_3sigma:mean", "--objective", help="METRIC[:mean|worst]"),
     constraint: list[str] = typer.Option(
-        [], "--constraint", help="METRIC[:worst|mean]>=X or <=X, e.g. gain_margin_db:worst>=3"
+        [], "--constraint",
+        help="METRIC[:worst|mean|each]>=X or <=X (X=ref: --reference), e.g. gain_margin_db:worst>=3"
     ),
-    budget: int = typer.Option(200, "--budget", min=1, help="predictor evaluations"),
+    budget: int = typer.Option(200, "--budget", min=1, max=MAX_TUNE_BUDGET,
+                               help="predictor evaluations"),
     revolutions: int | None = typer.Option(None, "--revolutions", min=1, help="override"),
     seeds: int | None = typer.Option(None, "--seeds", min=1, help="number of seeds (override)"),
-    seed: int = typer.Option(0, "--seed", min=0, help="optimiser seed (same seed: same search)"),
-    candidates: int = typer.Option(3, "--candidates", min=1, help="best designs simulated"),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED,
+                             help="optimiser seed (same seed: same search)"),
+    candidates: int = typer.Option(3, "--candidates", min=1, max=MAX_TUNE_CANDIDATES,
+                                   help="best designs simulated"),
     out: Path | None = typer.Option(None, "--out", help="folder (default results/<name>-tuned)"),
     force: bool = typer.Option(False, "--force", help="replace an existing folder"),
     report: bool = typer.Option(True, "--report/--no-report", help="the verified run's report"),
+    max_memory: str | None = typer.Option(
+        None, "--max-memory", help="refuse a search whose verifying runs are estimated above "
+        "this (e.g. 4GiB; default: half the RAM)"
+    ),
+    method: str = typer.Option(
+        "search", "--method",
+        help="search (the keys given by --vary) | gradient (the multi-model H2 designer)",
+    ),
+    order: int = typer.Option(4, "--order", min=1, max=12, help="gradient: order at Ts"),
+    gain_margin: float = typer.Option(5.0, "--gain-margin", help="gradient: worst Gm [dB]"),
+    phase_margin: float = typer.Option(30.0, "--phase-margin", help="gradient: worst Pm [deg]"),
+    maxiter: int = typer.Option(60, "--maxiter", min=1, help="gradient: SLSQP iterations"),
+    reference: Path | None = typer.Option(
+        None, "--reference", help="run folder whose per-case values bound METRIC:each<=ref"
+    ),
 ) -> None:
-    """Tune numeric controller keys on the predictor under constraints; verify by simulation."""
+    """Tune numeric controller keys on the predictor under constraints; verify by simulation.
+
+    ``--method gradient`` runs the multi-model H2 designer instead (analytic gradients)."""
     from .tasks.tune.command import run_tune_command
 
+    if method == "gradient":
+        from .tasks.tune.gradient import run_gradient_tune
+
+        run_gradient_tune(experiment, order=order, gain_margin_db=gain_margin,
+                          phase_margin_deg=phase_margin,
+                          aggregate=objective.partition(":")[2] or "mean", maxiter=maxiter,
+                          out=out, force=force, console=console)
+        return
+    if method != "search":
+        from .errors import ConfigError
+
+        raise ConfigError(f"--method is search or gradient, got '{method}'", "--method")
+
     run_tune_command(experiment, vary, objective, constraint, budget=budget, seed=seed,
-                     revolutions=revolutions, seeds=seeds,
+                     revolutions=revolutions, seeds=seeds, reference=reference,
                      candidates=candidates, out=out, force=force, report=report,
-                     console=console, err_console=err_console)
+                     console=console, err_console=err_console, max_memory=max_memory)
 
 
 @app.command()

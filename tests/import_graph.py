@@ -21,6 +21,7 @@ _MODULE_STRING = re.compile(r"^hddbench(\.[A-Za-z_][A-Za-z0-9_]*)+(:[A-Za-z_][A-
 #: layer of a module, bottom first: a module may import its own layer and the ones below
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("base", ("errors", "cells", "registry", "results", "output_folders", "npz_files",
+              "user_files", "mat_files",
               "limits", "version", "cli_errors", "tables", "user_cache")),
     ("core", ("core",)),
     ("controllers", ("controllers",)),

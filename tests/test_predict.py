@@ -229,12 +229,16 @@ def test_cli_predict(tmp_path):
     assert "unknown phases 'foo'" in bad.output
 
 
-def test_other_problems_are_refused():
-    """The predictor models the NSS track-following problem only: IEEJ is refused in words."""
+def test_other_problems_go_to_their_own_predictor():
+    """Each problem's predictor is its Problem's slot (IEEJ: tests/test_ieej_predict.py); a
+    problem without one (short seeking) is refused in words."""
     import hddbench
+    from hddbench import problems
+    from hddbench.problems.ieej_ds.predict import PREDICTOR
 
-    with pytest.raises(ConfigError, match=r"needs a predictor .*; problem 'ieej-ds'"):
-        hddbench.predict(EXPERIMENTS / "ieej-ds-example.yaml")
+    assert problems.get("ieej-ds").predictor is PREDICTOR
+    with pytest.raises(ConfigError, match=r"needs a predictor .*; problem 'nss-seek'"):
+        hddbench.predict(EXPERIMENTS / "seek-fsc-2dof.yaml")
 
 
 # --------------------------------------------------------------- the loops in the user cache

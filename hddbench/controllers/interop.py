@@ -21,6 +21,7 @@ Anything else (MIMO, an improper transfer function, a wrong ``dt``, a continuous
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,6 +29,8 @@ from numpy.typing import NDArray
 
 from ..core.controller import Controller, tf_to_ss
 from ..errors import ConfigError
+from ..mat_files import MAX_MAT_BYTES, check_mat_bytes, load_mat_bytes
+from ..user_files import read_user_bytes, real_array
 from .baseline import benchmark_notch_stage
 
 __all__ = [
@@ -161,12 +164,12 @@ def _continuous_refused(what: str, sample_time: float) -> ConfigError:
 
 
 def _siso_matrices(A: Any, B: Any, C: Any, D: Any, what: str) -> Matrices:
-    A = np.atleast_2d(np.asarray(A, float))
+    A = np.atleast_2d(real_array(A, f"{what}: A"))
     n = A.shape[0] if A.size else 0
     A = A.reshape(n, n)
-    B = np.asarray(B, float)
-    C = np.asarray(C, float)
-    D = np.atleast_2d(np.asarray(D, float))
+    B = real_array(B, f"{what}: B")
+    C = real_array(C, f"{what}: C")
+    D = np.atleast_2d(real_array(D, f"{what}: D"))
     B = B.reshape(n, -1) if n else B.reshape(0, max(D.shape[1], 1))
     C = C.reshape(-1, n) if n else C.reshape(max(D.shape[0], 1), 0)
     ins, outs = B.shape[1], C.shape[0]
@@ -180,8 +183,8 @@ def _siso_matrices(A: Any, B: Any, C: Any, D: Any, what: str) -> Matrices:
 
 
 def _tf_matrices(num: Any, den: Any, what: str) -> Matrices:
-    num_a = np.asarray(num, float)
-    den_a = np.asarray(den, float)
+    num_a = real_array(num, f"{what}: num")
+    den_a = real_array(den, f"{what}: den")
     if num_a.ndim > 1 or den_a.ndim > 1:
         if num_a.ndim > 1 and num_a.shape[0] > 1:
             raise ConfigError(
@@ -423,13 +426,9 @@ _SAVE_V7 = ("Octave: [num, den] = tfdata(Cd, 'v'); save('-v7', 'c.mat', 'num', '
             "MATLAB: save c.mat num den Ts -v7")
 
 
-def _refuse_octave_text(where: str, key: str) -> None:
-    """Octave's default ``save`` format is text (``# Created by Octave ...``), not MAT."""
-    try:
-        with open(where, "rb") as fh:
-            head = fh.read(64)
-    except OSError:
-        return  # loadmat names a missing or unreadable file
+def _refuse_octave_text(head: bytes, where: str, key: str) -> None:
+    """Octave's default ``save`` format is text (``# Created by Octave ...``), not MAT
+    (``head``: the file's first bytes, already read as a regular file of bounded size)."""
     if head.startswith((b"# Created by Octave", b"# name:")):
         raise ConfigError(
             "this is Octave's text format (the default of Octave's save), not a MAT file: save "
@@ -482,8 +481,6 @@ def load_mat_system(path: Any, variables: dict[str, str] | None = None,
     ConfigError
         Unreadable file, missing variables (listing those it holds), MIMO or improper.
     """
-    from scipy.io import loadmat
-
     where = str(path)
     names = {v: v for v in MAT_VARIABLES}
     unknown = sorted(set(variables or {}) - set(MAT_VARIABLES))
@@ -494,21 +491,11 @@ def load_mat_system(path: Any, variables: dict[str, str] | None = None,
             "variables",
         )
     names.update(variables or {})
-    _refuse_octave_text(where, key)
-    try:
-        data = loadmat(where, squeeze_me=False)
-    except FileNotFoundError:
-        raise ConfigError("file not found", where, key) from None
-    except NotImplementedError:
-        raise ConfigError(
-            "MATLAB v7.3 (HDF5) .mat files are not supported: save with -v7 (MATLAB "
-            "'save f.mat ... -v7', Octave save('-v7', ...))",
-            where,
-            key,
-        ) from None
-    except (OSError, ValueError, TypeError, IndexError, KeyError) as exc:
-        raise ConfigError(f"cannot read as a MATLAB .mat file ({exc}); save it in MAT v7 "
-                          f"format: {_SAVE_V7}", where, key) from None
+    # header, element sizes and array flags checked before anything is inflated or parsed
+    raw = read_user_bytes(Path(where), MAX_MAT_BYTES, None, key, ".mat file")
+    _refuse_octave_text(raw[:64], where, key)
+    check_mat_bytes(raw, where, key)
+    data = load_mat_bytes(raw, where, key)
     held = sorted(k for k in data if not k.startswith("__"))
     _refuse_objects(data, names, where, key)
 
@@ -516,10 +503,7 @@ def load_mat_system(path: Any, variables: dict[str, str] | None = None,
         name = names[role]
         if name not in data:
             return None
-        try:
-            return np.asarray(data[name], dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(f"variable '{name}' ({role}) is not numeric", where, key) from None
+        return real_array(data[name], f"variable '{name}' ({role})", where, key)
 
     num, den = get("num"), get("den")
     abcd = [get(r) for r in "ABCD"]

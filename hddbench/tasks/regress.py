@@ -31,6 +31,7 @@ its committed baseline; ``hddbench check --all DIR`` does so for every experimen
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import tempfile
@@ -44,9 +45,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from .. import problems
 from ..config import StrictModel, load_yaml, validate
 from ..errors import EXIT_INTERNAL, ConfigError, HddbenchError, ResultsError, save_traceback
-from ..output_folders import name_problem
+from ..output_folders import name_problem, write_file
 from ..registry import unknown_name_message
-from ..results import API_VERSION, now_iso, read_json, read_run, write_json
+from ..results import API_VERSION, now_iso, read_json, read_metrics, read_run
 
 __all__ = [
     "BASELINE_FORMAT",
@@ -182,7 +183,7 @@ def snapshot(run_dir: Path) -> dict[str, Any]:
     """
     run_dir = Path(run_dir)
     run = read_run(run_dir)
-    metrics = read_json(run_dir / "metrics.json")
+    metrics = read_metrics(run_dir)
     try:
         record = _snapshot(run_dir, run, metrics)
     except (KeyError, TypeError, AttributeError, ValueError) as exc:
@@ -356,41 +357,25 @@ def write_baseline(record: dict[str, Any], path: Path, force: bool = False) -> P
                 "replace it"
             )
         _check_replaceable_baseline(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from None
-    os.close(fd)
-    try:
-        write_json(Path(tmp), record)
-        os.chmod(tmp, 0o644)
-        if force:
-            os.replace(tmp, path)
-        else:  # exclusive: a baseline that appeared meanwhile is never replaced
-            os.link(tmp, path)
-            os.unlink(tmp)
-    except FileExistsError:
-        Path(tmp).unlink(missing_ok=True)
-        raise ResultsError(f"{path} appeared while this baseline was written; left it") from None
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}; nothing written") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    body = json.dumps(record, indent=2, allow_nan=False) + "\n"
+    write_file(path, body, force=force, owned=_is_baseline, what="baseline")
     return path
+
+
+def _is_baseline(path: Path) -> bool:
+    """Whether ``path`` is a baseline file hddbench wrote (``format`` of a baseline)."""
+    try:
+        data = read_json(path)
+    except ResultsError:
+        return False
+    return isinstance(data, dict) and data.get("format") == BASELINE_FORMAT
 
 
 def _check_replaceable_baseline(path: Path) -> None:
     """``--force`` replaces a baseline file only, never another file or a folder."""
     if path.is_symlink() or not path.is_file():
         raise ResultsError(f"{path} is not a baseline file (a folder or a link): left untouched")
-    try:
-        data = read_json(path)
-    except ResultsError:
-        data = None
-    if not isinstance(data, dict) or data.get("format") != BASELINE_FORMAT:
+    if not _is_baseline(path):
         raise ResultsError(
             f"{path} is not an hddbench baseline (no format: {BASELINE_FORMAT}): --force "
             "replaces only baselines; it was left untouched"
@@ -432,18 +417,24 @@ class FigureCheck:
         return f"case '{self.case}'" if self.scope == "case" else f"{self.scope} over cases"
 
     def describe(self) -> str:
-        """One line: metric, where, values, change and the allowed change."""
-        head = f"{self.metric} [{self.unit}, {self.better} is better] on {self.where}: "
+        """One line: metric, where, values, change and the allowed change (a figure in
+        seconds, the delay margin, shown in µs as every report shows it)."""
+        scale, unit = (1e6, "µs") if self.unit == "s" else (1.0, self.unit)
+        head = f"{self.metric} [{unit}, {self.better} is better] on {self.where}: "
         if self.baseline is None or self.run is None:
             side = "the run" if self.run is None else "the baseline"
             value = self.baseline if self.run is None else self.run
+            assert value is not None
             if self.status == "undefined":
-                return head + f"{value:.6g} on one side, undefined (None) in {side}: cannot judge"
-            return head + f"{value:.6g} on one side, undefined (None, the worst) in {side}"
+                return head + (f"{value * scale:.6g} on one side, undefined (None) in {side}: "
+                               "cannot judge")
+            return head + f"{value * scale:.6g} on one side, undefined (None, the worst) in {side}"
         rel = self.relative_change
         pct = f" ({100 * rel:+.2f} %)" if rel is not None else ""
+        assert self.allowed is not None
         return head + (
-            f"{self.baseline:.6g} -> {self.run:.6g}{pct}, allowed change {self.allowed:.3g}"
+            f"{self.baseline * scale:.6g} -> {self.run * scale:.6g}{pct}, allowed change "
+            f"{self.allowed * scale:.3g}"
         )
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ...problem import Problem
+from .predict import PREDICTOR
 
 __all__ = ["PROBLEM", "catalogue"]
 
@@ -127,4 +128,5 @@ PROBLEM = Problem(
     example="configs/experiments/ieej-ds-example.yaml",
     actuators=("vcm", "pzt"),
     sweep=_sweep,
+    predictor=PREDICTOR,
 )

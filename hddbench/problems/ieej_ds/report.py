@@ -32,7 +32,7 @@ _FIGURE_HEADS = (
 _LOOP_HEADS = (
     ("gain_margin_db", "Gm [dB]"), ("phase_margin_deg", "Pm [deg]"), ("crossover_hz", "fc [Hz]"),
     ("bandwidth_hz", "Bw(S) [Hz]"), ("max_sensitivity_db", "\\|S\\|max [dB]"),
-    ("delay_margin_s", "DM [s]"),
+    ("delay_margin_s", "DM [µs]"),
 )
 
 
@@ -54,6 +54,18 @@ def _case_style(i: int, nominal: int) -> dict[str, Any]:
     return {"lw": 1.4 if i == nominal else 0.7, "ls": "--" if i >= 6 else "-"}
 
 
+_TEMPERATURE_COLOURS = {"LT": "tab:blue", "RT": "tab:green", "HT": "tab:red"}
+
+
+def _case_look(label: str, i: int) -> dict[str, Any]:
+    """Colour by temperature (LT, RT, HT) and line style by PZT gain (+0, +5, -5 %), so that
+    each of the nine cases can be told apart."""
+    words = label.split()
+    colour = next((c for t, c in _TEMPERATURE_COLOURS.items() if t in words), f"C{i % 10}")
+    style = "--" if "g+5%" in words else ":" if "g-5%" in words else "-"
+    return {"color": colour, "ls": style, "lw": 1.0}
+
+
 def _spectrum(path: Path, f: NDArray, curves: NDArray, labels: list[str], nominal: int,
               title: str, unit: str) -> None:
     plt = _plt()
@@ -71,29 +83,55 @@ def _spectrum(path: Path, f: NDArray, curves: NDArray, labels: list[str], nomina
     _save(fig, path)
 
 
+def fft_db_to_psd_nm2(spectrum_db: NDArray, fast_step: float, samples: int) -> NDArray:
+    """A stored section-8 spectrum ``20 log10 |X_k|`` of a signal in m (``X = rfft(x)`` of
+    ``samples`` values at ``fast_step`` s) as the one-sided periodogram ``2 |X_k|^2 dt / N``
+    [nm^2/Hz] (the same bins, so the same maxima over the log bands)."""
+    return 2.0 * 10.0 ** (np.asarray(spectrum_db, float) / 10.0) * fast_step / samples * 1e18
+
+
+def _psd_plot(path: Path, f: NDArray, psd: NDArray, labels: list[str], title: str) -> None:
+    """Every case's PSD [nm^2/Hz], told apart by :func:`_case_look`; legend on the right."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(10, 4.8))
+    for i, c in enumerate(np.atleast_2d(psd)):
+        ok = np.isfinite(c) & (c > 0)
+        ax.loglog(f[ok], c[ok], label=labels[i], **_case_look(labels[i], i))
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("PSD [nm$^2$/Hz]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5),
+              title="colour: temperature\nline: PZT gain", title_fontsize=8)
+    _save(fig, path)
+
+
 def _cases_plot(path: Path, metrics: dict[str, Any], source: dict[str, Any]) -> None:
+    """Bars from zero (so that their lengths compare honestly), each bar's value on it, and the
+    source's figure values as black dashes."""
     plt = _plt()
     cases = metrics["cases"]
     x = np.arange(len(cases))
     ids = [int(c.get("model", i + 1)) for i, c in enumerate(cases)]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, (key, head, ref_key, unit) in zip(axes, (
         ("yc_3sigma", "3σ(yc)", "three_sigma_yc_pctTW", "%TW"),
         ("ycp_max_abs", "max|ycp|", "max_abs_ycp_nm", "nm"),
     ), strict=True):
         vals = [np.nan if c.get(key) is None else c[key] for c in cases]
-        ax.bar(x, vals, color="tab:blue", label="hddbench")
+        bars = ax.bar(x, vals, color="tab:blue", label="hddbench")
+        ax.bar_label(bars, fmt="%.2f", fontsize=7, padding=2)
         ref = source.get(ref_key)
         if ref:
             ax.plot(x, [ref[i - 1] if 0 < i <= len(ref) else np.nan for i in ids], "k_",
                     ms=18, mew=2, label="source figure (±0.02)")
-        ax.set_xticks(x, [str(i) for i in ids])
+        ax.set_xticks(x, [c.get("label", str(i)) for c, i in zip(cases, ids, strict=True)],
+                      rotation=30, ha="right", fontsize=8)
         ax.set_xlabel("case")
         ax.set_ylabel(f"{head} [{unit}]")
         finite = [v for v in vals if np.isfinite(v)]
-        if finite:
-            ax.set_ylim(0.9 * min(finite), 1.05 * max(finite))
-        ax.legend(fontsize=8)
+        ax.set_ylim(0, 1.3 * max(finite) if finite else 1.0)
+        ax.legend(fontsize=8, loc="upper center", ncol=2)
         ax.grid(True, axis="y", alpha=0.3)
     _save(fig, path)
 
@@ -115,6 +153,47 @@ def _time_plot(path: Path, an: IeejAnalysis) -> None:
     _save(fig, path)
 
 
+def sampled_margins(f: NDArray, L: NDArray) -> dict[str, float | None]:
+    """Gain / phase margin [dB, deg] and lowest gain crossover [Hz] of a loop from its samples
+    on a grid (linear interpolation between grid points; the stored 4000-point plot grid)."""
+    lg = np.log(np.abs(L))
+    out: dict[str, float | None] = {"gain_margin_db": None, "phase_margin_deg": None,
+                                    "crossover_hz": None}
+    gc = np.flatnonzero(np.sign(lg[:-1]) != np.sign(lg[1:]))
+    pms, fcs = [], []
+    for i in gc:
+        t = lg[i] / (lg[i] - lg[i + 1])
+        ph = np.angle(L[i] + t * (L[i + 1] - L[i]), deg=True)
+        pms.append(float(np.remainder(ph, 360.0) - 180.0))
+        fcs.append(float(f[i] + t * (f[i + 1] - f[i])))
+    im = L.imag
+    pc = [i for i in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])) if L[i].real < 0]
+    gms = []
+    for i in pc:
+        t = im[i] / (im[i] - im[i + 1])
+        gms.append(float(-20 * np.log10(abs(L[i] + t * (L[i + 1] - L[i])))))
+    if pms:
+        out["phase_margin_deg"] = float(min(abs(p) for p in pms))
+        out["crossover_hz"] = fcs[0]
+    if gms:
+        out["gain_margin_db"] = float(min(abs(g) for g in gms))
+    return out
+
+
+def handoff(f: NDArray, La: NDArray, Lb: NDArray) -> tuple[float, float] | None:
+    """First frequency where ``|La| = |Lb|`` [Hz] and the phase difference there [deg]."""
+    d = np.log(np.abs(La)) - np.log(np.abs(Lb))
+    idx = np.flatnonzero(np.sign(d[:-1]) != np.sign(d[1:]))
+    if not idx.size:
+        return None
+    i = int(idx[0])
+    t = d[i] / (d[i] - d[i + 1])
+    fh = float(f[i] * (f[i + 1] / f[i]) ** t)
+    ra = La[i] + t * (La[i + 1] - La[i])
+    rb = Lb[i] + t * (Lb[i + 1] - Lb[i])
+    return fh, float(abs(np.angle(ra / rb, deg=True)))
+
+
 def _bode_paths(path: Path, an: IeejAnalysis) -> None:
     plt = _plt()
     f = an.cases[0].frequency_hz
@@ -125,6 +204,17 @@ def _bode_paths(path: Path, an: IeejAnalysis) -> None:
     for name, L in curves:
         a1.semilogx(f, 20 * np.log10(np.abs(L)), label=name, lw=1.0)
         a2.semilogx(f, np.remainder(np.degrees(np.angle(L)), 360.0) - 360.0, lw=1.0)
+        fc = sampled_margins(f, L)["crossover_hz"]
+        if fc is not None:
+            a1.plot([fc], [0.0], "o", ms=4, color=a1.lines[-1].get_color())
+    if len(an.paths) == 2:
+        h = handoff(f, an.path_open_loop[nom, 0], an.path_open_loop[nom, 1])
+        if h is not None:
+            for a in (a1, a2):
+                a.axvline(h[0], color="0.3", ls="--", lw=0.8)
+            g = 20 * np.log10(abs(np.interp(h[0], f, np.abs(an.path_open_loop[nom, 0]))))
+            a1.annotate(f"paths cross: {h[0]:.0f} Hz, phase difference {h[1]:.0f}°",
+                        (h[0], g), xytext=(8, 12), textcoords="offset points", fontsize=8)
     a1.axhline(0.0, color="k", lw=0.6)
     a1.set_ylabel("gain [dB]")
     a1.set_title(f"open loop broken at the sampler, each path and the sum, {an.labels[nom]}")
@@ -138,6 +228,13 @@ def _bode_paths(path: Path, an: IeejAnalysis) -> None:
 
 def _fmt(v: Any, digits: int = 3) -> str:
     return cell(v, digits, sci=(1e-2, 1e5))
+
+
+def _loop_fmt(name: str, v: Any) -> str:
+    """A loop figure as the NSS report shows it: the delay margin in µs (one decimal)."""
+    if name == "delay_margin_s" and v is not None:
+        return f"{v * 1e6:.1f}"
+    return _fmt(v)
 
 
 def _stable(v: Any) -> str:
@@ -194,11 +291,38 @@ def _markdown(run: dict[str, Any], config: dict[str, Any], metrics: dict[str, An
     rows.append(["**worst**", ""] + [_fmt(s["worst"].get(k)) for k, _ in _FIGURE_HEADS]
                 + ["", ""])
     out += [_table(head, rows), "", "## Loop (sum of both paths, broken at the sampler)", ""]
-    rows = [[c["label"]] + [_fmt(c.get(k)) for k, _ in _LOOP_HEADS] for c in metrics["cases"]]
-    out += [_table(["case"] + [h for _, h in _LOOP_HEADS], rows), "", "## Plots", ""]
+    rows = [[c["label"]] + [_loop_fmt(k, c.get(k)) for k, _ in _LOOP_HEADS]
+            for c in metrics["cases"]]
+    out += [_table(["case"] + [h for _, h in _LOOP_HEADS], rows), ""]
+    if len(an.paths) == 2:
+        out += _path_table(an)
+    out += ["## Plots", ""]
     for name, caption in figs:
         out += [f"![{caption}]({name})", "", f"*{caption}*", ""]
     return "\n".join(out)
+
+
+def _path_table(an: IeejAnalysis) -> list[str]:
+    """Margins of each path alone and of the sum per case, and the paths' hand-off."""
+    f = an.cases[0].frequency_hz
+    head = ["case"]
+    for name in (*an.paths, "combined"):
+        head += [f"{name} Gm [dB]", f"{name} Pm [deg]", f"{name} fc [Hz]"]
+    head += ["paths cross [Hz]", "phase difference [deg]"]
+    rows = []
+    for i, c in enumerate(an.cases):
+        row = [c.label]
+        for L in (*an.path_open_loop[i], c.open_loop):
+            m = sampled_margins(f, L)
+            row += [_fmt(m["gain_margin_db"]), _fmt(m["phase_margin_deg"]),
+                    _fmt(m["crossover_hz"])]
+        h = handoff(f, an.path_open_loop[i, 0], an.path_open_loop[i, 1])
+        row += [_fmt(h[0]) if h else "-", _fmt(h[1]) if h else "-"]
+        rows.append(row)
+    return ["## Each path alone and the sum (loop broken at the sampler)", "",
+            "From the stored responses on the plot grid (linear interpolation); a path alone is "
+            "the loop with the other actuator's output set to zero.", "",
+            _table(head, rows), ""]
 
 
 def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
@@ -212,12 +336,27 @@ def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
         (folder / name).unlink(missing_ok=True)
     labels, nom = an.labels, an.nominal
     figs: list[tuple[str, str]] = []
-    _spectrum(folder / "yc_spectrum.png", an.spectrum_hz, an.spectrum_yc, labels, nom,
-              "head position yc over the window (max over log bands)", "m")
-    figs.append(("yc_spectrum.png", "spectrum of yc, every case (plain FFT, section 8)"))
-    _spectrum(folder / "ycp_spectrum.png", an.spectrum_hz, an.spectrum_ycp, labels, nom,
-              "PZT stroke ycp over the window (max over log bands)", "m")
-    figs.append(("ycp_spectrum.png", "spectrum of the PZT stroke ycp, every case"))
+    samples = int(metrics.get("window", {}).get("fast_samples") or 0)
+    if samples > 0:
+        _psd_plot(folder / "yc_spectrum.png", an.spectrum_hz,
+                  fft_db_to_psd_nm2(an.spectrum_yc, an.fast_step, samples), labels,
+                  f"head position yc over the window: periodogram 2|X|²Δt/N ({samples} fast "
+                  "samples), max over log bands")
+        figs.append(("yc_spectrum.png", "PSD of yc [nm²/Hz], every case (section 8's FFT as "
+                     "a periodogram)"))
+    else:  # a run folder without its window length: the stored FFT as it is
+        _spectrum(folder / "yc_spectrum.png", an.spectrum_hz, an.spectrum_yc, labels, nom,
+                  "head position yc over the window (max over log bands)", "m")
+        figs.append(("yc_spectrum.png", "spectrum of yc, every case (plain FFT, section 8)"))
+    if samples > 0:
+        _psd_plot(folder / "ycp_spectrum.png", an.spectrum_hz,
+                  fft_db_to_psd_nm2(an.spectrum_ycp, an.fast_step, samples), labels,
+                  "PZT stroke ycp over the window: periodogram, max over log bands")
+        figs.append(("ycp_spectrum.png", "PSD of the PZT stroke ycp [nm²/Hz], every case"))
+    else:
+        _spectrum(folder / "ycp_spectrum.png", an.spectrum_hz, an.spectrum_ycp, labels, nom,
+                  "PZT stroke ycp over the window (max over log bands)", "m")
+        figs.append(("ycp_spectrum.png", "spectrum of the PZT stroke ycp, every case"))
     _spectrum(folder / "disturbance_spectrum.png", an.spectrum_dist_hz,
               np.vstack([an.spectrum_df, an.spectrum_dp]), ["df (RV, VCM input)", "dp (fan, m)"],
               -1, "open-loop disturbances over the window", "input unit / m")
@@ -233,10 +372,11 @@ def write_ieej_report(folder: Path, run: dict[str, Any], config: dict[str, Any],
     nyq = 0.5 / an.sample_time
     case_json = {"gain_crossovers_hz": list(an.cases[nom].margins.gain_crossovers_hz),
                  **an.cases[nom].margins.as_dict()}
-    plots.plot_bode(folder / "bode_open_loop.png", f, L, labels, nom, case_json, nyq)
+    stable = [c.stable for c in an.cases]
+    plots.plot_bode(folder / "bode_open_loop.png", f, L, labels, nom, case_json, nyq, stable)
     figs.append(("bode_open_loop.png", "open loop (sum of paths), every case"))
     plots.plot_sensitivity(folder / "sensitivity.png", f, L, labels, nom,
-                           an.cases[nom].position, nyq)
+                           an.cases[nom].position, nyq, stable)
     figs.append(("sensitivity.png", "S and T at the samples; intersample gain on the fast grid"))
     (folder / "report.md").write_text(_markdown(run, config, metrics, an, figs))
     return folder / "report.md"
@@ -256,20 +396,21 @@ def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
         A folder is not a complete IEEJ run, or ``out_dir`` exists without ``force``.
     """
 
-    import yaml
 
     from ...core import plots
     from ...core.metrics import METRICS
-    from ...results import atomic_directory, read_json, read_run
-    from ..nss_tf.report import write_compare_csv
+    from ...output_folders import check_not_an_input
+    from ...results import atomic_directory, read_metrics, read_record, read_run
+    from ..nss_tf.report import check_stored_arrays, read_config_yaml, write_compare_csv
 
     runs = []
     for d in run_dirs:
         d = Path(d)
         run = read_run(d, ("run.json", "config.yaml", "metrics.json", "design.json",
                            "analysis.npz", "analysis.json"))
-        config = yaml.safe_load((d / "config.yaml").read_text()) or {}
-        runs.append((d, run, config, read_json(d / "metrics.json"), read_json(d / "design.json"),
+        check_stored_arrays(d)  # pes.npz and analysis.npz checked before IeejAnalysis reads
+        config = read_config_yaml(d)
+        runs.append((d, run, config, read_metrics(d), read_record(d / "design.json"),
                      IeejAnalysis.read(d)))
     folders = [r[0].name for r in runs]
     names = [n if folders.count(n) == 1 else f"{n} ({i + 1})" for i, n in enumerate(folders)]
@@ -284,6 +425,7 @@ def compare_ieej_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
                      f"{s.get('stable_cases')}/{len(metrics['cases'])}"]
                     + [s[agg].get(m) for m, agg in _COMPARE]
                     + [nomc.get(m) for m in _COMPARE_NOMINAL])
+    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])  # the inputs read first
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
         write_compare_csv(tmp / "compare.csv", head, rows)
         first = runs[0][5]

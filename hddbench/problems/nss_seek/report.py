@@ -9,6 +9,7 @@ and ``seek_residual_own_start.png`` (the same from each case's own seek time).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,9 @@ import numpy as np
 
 from ...cells import UNSTABLE, cell, unstable_headline
 from ...errors import ResultsError
-from ...results import atomic_directory, read_json, read_run
+from ...npz_files import check_stored_npz
+from ...output_folders import check_not_an_input
+from ...results import atomic_directory, read_json, read_metrics, read_record, read_run
 from .evaluate import SEEK_METRICS
 
 __all__ = ["SEEK_REPORT_FILES", "SEEK_RUN_INPUTS", "is_seek_run", "write_seek_report",
@@ -33,15 +36,25 @@ _TITLES = {"seek_time_ms": "seek time [ms]", "overshoot_track": "overshoot [trac
            "control_rate_peak_a": "max |Δu| [A]"}
 
 
+#: Arrays of ``seek.npz`` the report indexes, and their dimensions.
+SEEK_ARRAYS = {"position": 3, "position_error": 3, "control": 3, "reference": 2,
+               "feedforward": 2, "distances": 1, "labels": 1, "input_labels": 1,
+               "sample_time": 0, "grid_step": 0, "stable": 1, "simulated": 1, "loop_gains": 1,
+               "seek_index": 2, "settled": 2, "spectrum": 3, "frequency_hz": 1}
+
+
 def is_seek_run(run_dir: Path) -> bool:
-    """True when ``run_dir/metrics.json`` is a seek run's (``task: seek``)."""
+    """True when ``run_dir/metrics.json`` is a seek run's (``task: seek``).
+
+    Raises
+    ------
+    ResultsError
+        ``metrics.json`` is there but damaged (naming it: not "a run without its analysis").
+    """
     path = Path(run_dir) / "metrics.json"
-    if not path.is_file():
+    if not os.path.lexists(path):
         return False
-    try:
-        return read_json(path).get("task") == "seek"
-    except ResultsError:
-        return False
+    return read_metrics(Path(run_dir)).get("task") == "seek"
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
@@ -167,8 +180,9 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
     folder = Path(folder)
     run = run_info if run_info is not None else read_json(folder / "run.json")
     cfg = read_config_yaml(folder)
-    metrics = read_json(folder / "metrics.json")
-    design = read_json(folder / "design.json")
+    metrics = read_metrics(folder)
+    design = read_record(folder / "design.json")
+    check_stored_npz(folder / "seek.npz", SEEK_ARRAYS)  # checked like pes.npz, then read
     try:
         with np.load(folder / "seek.npz") as z:
             data = {k: z[k] for k in z.files}
@@ -187,29 +201,43 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
         if r["seek_time_ms"] is not None:
             st[k // n_in, k % n_in] = r["seek_time_ms"]
     band = float(cfg.get("seek", {}).get("settle_band_track", 0.1))
+    ff_grid, reference = None, None
+    if "feedforward" in data and "reference" in data:  # at Ts: the feedforward held, on the grid
+        ratio = max(int(round(Ts / dt)), 1)
+        ff = np.asarray(data["feedforward"], float)
+        held = np.minimum(np.arange(t.size) // ratio, ff.shape[1] - 1)
+        ff_grid = ff[:, held]
+        r = np.asarray(data["reference"], float)
+        reference = (np.arange(r.shape[1]) * Ts, r)
+    distances = np.asarray(data["distances"], float)
     plot_seek_control(folder / "seek_control.png", t, np.asarray(data["control"], float), gains,
-                      inputs)
-    plot_seek_response(folder / "seek_response.png", t, pos, gains, inputs,
-                       np.asarray(data["distances"], float), st, band)
+                      inputs, feedforward=ff_grid)
+    plot_seek_response(folder / "seek_response.png", t, pos, gains, inputs, distances, st, band,
+                       reference=reference, labels=[str(x) for x in data["labels"]])
     f_hz = np.asarray(data["frequency_hz"], float)
-    figs = [("seek_control.png", "control input of all cases (0-2 ms)"),
-            ("seek_response.png", "head response near the target, ±0.1 track band and the "
-             "worst seek time of each panel")]
+    figs = [("seek_control.png", "control input of all cases (0-2 ms)" + (
+                ": the feedforward (black) and each case's feedback (input minus feedforward)"
+                if ff_grid is not None else "")),
+            ("seek_response.png", "head response near the target, ±0.1 track band, the "
+             "reference trajectory (dashed) and the worst seek time of each panel, its case "
+             "named")]
     if "spectrum_own_start" in data:  # a run made since the common start (issue 26)
         start = np.asarray(data["residual_start"], float)
         start_ms = np.where(start > 0, start * dt * 1e3, np.nan)
         plot_seek_residual(folder / "seek_residual.png", f_hz, np.asarray(data["spectrum"],
-                           float), gains, inputs, start_ms=start_ms)
+                           float), gains, inputs, start_ms=start_ms, distances=distances)
         plot_seek_residual(folder / "seek_residual_own_start.png", f_hz,
-                           np.asarray(data["spectrum_own_start"], float), gains, inputs)
+                           np.asarray(data["spectrum_own_start"], float), gains, inputs,
+                           distances=distances)
         figs += [("seek_residual.png", "residual vibration (evseek): |FFT| of y − target from "
                   "the time all cases of the panel settled (common start, in the title) to "
-                  "10 ms later, zero-padded to 2^14 points"),
+                  "10 ms later, zero-padded to 2^14 points, in dB per track of seek distance "
+                  "(20 log10(|FFT| / distance)), without the DC bin"),
                  ("seek_residual_own_start.png", "residual vibration from each case's own "
                   "seek time (second figure, not the toolbox's)")]
     else:  # an older run: its one spectrum started at each case's own seek time
         plot_seek_residual(folder / "seek_residual.png", f_hz, np.asarray(data["spectrum"],
-                           float), gains, inputs)
+                           float), gains, inputs, distances=distances)
         figs.append(("seek_residual.png", "residual vibration from each case's own seek time "
                      "(a run made before the common start)"))
     parts = [
@@ -230,22 +258,29 @@ def write_seek_report(folder: Path, run_info: dict[str, Any] | None = None) -> P
 
 def rebuild_seek_report(run_dir: Path) -> Path:
     """Rebuild a complete seek run's report from its stored files, atomically."""
-    from ..nss_tf.report import _stage_copy
+    from ..nss_tf.report import _stage_copy, read_config_yaml
 
     run_dir = Path(run_dir)
     read_run(run_dir, SEEK_RUN_INPUTS)
+    read_metrics(run_dir)  # errors name the user's folder, not the staged copy
+    read_record(run_dir / "design.json")
+    read_config_yaml(run_dir)
+    check_stored_npz(run_dir / "seek.npz", SEEK_ARRAYS)
     # a staged copy of every stored file: a complete run folder may predate the output marker
     with atomic_directory(run_dir, force=True, require_marker=False) as tmp:
         _stage_copy(run_dir, tmp)
         for name in SEEK_REPORT_FILES:
             (tmp / name).unlink(missing_ok=True)
-        write_seek_report(tmp)
+        try:
+            write_seek_report(tmp)
+        except ResultsError as exc:
+            raise ResultsError(str(exc).replace(str(tmp), str(run_dir))) from None
     return run_dir / "report.md"
 
 
 def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Path:
     """``compare.md``, ``compare.csv`` and ``compare_seek.png`` for several seek runs."""
-    from ..nss_tf.report import write_compare_csv
+    from ..nss_tf.report import read_config_yaml, write_compare_csv
     from .plots import plot_compare_seek
 
     runs = []
@@ -253,8 +288,10 @@ def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
         run = read_run(Path(d), SEEK_RUN_INPUTS)
         if not is_seek_run(Path(d)):
             raise ResultsError(f"{d} is a track-following run: compare seek runs with seek runs")
-        runs.append((Path(d), run, read_json(Path(d) / "metrics.json"),
-                     read_json(Path(d) / "design.json")))
+        read_config_yaml(Path(d))  # every stored file checked, used or not
+        check_stored_npz(Path(d) / "seek.npz", SEEK_ARRAYS)
+        runs.append((Path(d), run, read_metrics(Path(d)),
+                     read_record(Path(d) / "design.json")))
     names = [p.name for p, *_ in runs]
     names = [n if names.count(n) == 1 else f"{n} ({i + 1})" for i, n in enumerate(names)]
     head = ["run", "feedback", "config hash", "seek input", "settled",
@@ -270,6 +307,7 @@ def compare_seek_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) 
             v = s["worst"]["seek_time_ms"]
             worst_st.append(np.nan if v is None else v)
         bars.append((name, list(metrics["by_input"]), np.array(worst_st)))
+    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])  # the inputs read first
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
         write_compare_csv(tmp / "compare.csv", head, rows)
         plot_compare_seek(tmp / "compare_seek.png", bars)

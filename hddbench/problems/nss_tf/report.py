@@ -23,13 +23,22 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from ...cells import UNSTABLE, cell, stable_cell, unstable_headline
+from ...config import load_yaml
 from ...core.analysis import RunAnalysis
 from ...core.metrics import METRICS, PERCENT_PER_TRACK
-from ...errors import ResultsError
-from ...results import REQUIRED_RUN_FILES, atomic_directory, read_json, read_run
+from ...errors import ConfigError, ResultsError
+from ...output_folders import check_not_an_input
+from ...results import (
+    REQUIRED_RUN_FILES,
+    atomic_directory,
+    read_json,
+    read_metrics,
+    read_record,
+    read_run,
+)
+from .budget import BUDGET_FILE, budget_markdown
 
 __all__ = [
     "REPORT_FILES",
@@ -48,7 +57,7 @@ __all__ = [
 #: Files the report writes into a run folder (hold_function.png only for multirate holds).
 REPORT_FILES = (
     "report.md", "pes_time.png", "pes_psd.png", "histograms.png", "bode_open_loop.png",
-    "sensitivity.png", "cases.png", "hold_function.png",
+    "controller_bode.png", "sensitivity.png", "cases.png", "hold_function.png",
 )
 #: Files a run folder needs for its report.
 RUN_INPUTS = (*REQUIRED_RUN_FILES, "pes.npz", "analysis.npz", "analysis.json")
@@ -119,11 +128,13 @@ def read_config_yaml(folder: Path) -> dict[str, Any]:
     ResultsError
         Missing or not YAML, naming the file.
     """
+    path = Path(folder) / "config.yaml"
     try:
-        config: dict[str, Any] = yaml.safe_load((folder / "config.yaml").read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ResultsError(f"{folder}/config.yaml: cannot read ({exc})") from None
-    return config
+        if path.is_file() and not path.is_symlink() and path.stat().st_size == 0:
+            return {}
+        return load_yaml(path)  # bounded like every config: no alias bomb, no FIFO, no NaN
+    except ConfigError as exc:
+        raise ResultsError(f"{path}: cannot read ({exc.detail})") from None
 
 
 def write_compare_csv(path: Path, head: list[str], rows: list[list[Any]]) -> None:
@@ -140,8 +151,8 @@ def load_run_data(folder: Path, run_info: dict[str, Any] | None = None) -> RunDa
     folder = Path(folder)
     run = run_info if run_info is not None else read_json(folder / "run.json")
     config = read_config_yaml(folder)
-    return RunData(folder, run, config, read_json(folder / "metrics.json"),
-                   read_json(folder / "design.json"), RunAnalysis.read(folder))
+    return RunData(folder, run, config, read_metrics(folder),
+                   read_record(folder / "design.json"), RunAnalysis.read(folder))
 
 
 # =============================================================================================
@@ -158,9 +169,63 @@ def _rpe(pes: np.ndarray, start: int, sectors: int) -> tuple[np.ndarray, np.ndar
 
 #: The report's figures, in report order (file ``<name>.png``); see :func:`figures`.
 FIGURE_NAMES = (
-    "pes_time", "pes_psd", "histograms", "bode_open_loop", "sensitivity", "cases",
-    "hold_function", "generalized_hold",
+    "pes_time", "pes_psd", "histograms", "bode_open_loop", "controller_bode", "sensitivity",
+    "cases", "hold_function", "generalized_hold",
 )
+
+
+def cumulative_3sigma(f: np.ndarray, psd: np.ndarray) -> np.ndarray:
+    """``3 sqrt(int_0^f PSD df')`` [%TP] of a one-sided PSD [(%TP)^2/Hz] (trapezoid rule):
+    the 3σ of the signal's content below each frequency; its last value is the 3σ the PSD
+    holds (Welch's estimate of the variance, mean included)."""
+    p = np.nan_to_num(np.asarray(psd, float))
+    area = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(f))])
+    return 3.0 * np.sqrt(area)
+
+
+def worst_margin_case(data: RunData) -> tuple[int | None, str]:
+    """The stable case with the highest sensitivity peak |S|max (the smallest modulus margin
+    1/|S|max) and its margins as text; ``(None, "")`` without a stable case."""
+    cases = data.metrics["cases"]
+    peaks = [(c.get("max_sensitivity_db"), i) for i, c in enumerate(cases)
+             if c.get("stable") and c.get("max_sensitivity_db") is not None]
+    if not peaks:
+        return None, ""
+    i = max(peaks)[1]
+    c = cases[i]
+    parts = [f"|S|max {c['max_sensitivity_db']:.1f} dB"]
+    if c.get("gain_margin_db") is not None:
+        parts.append(f"GM {c['gain_margin_db']:.2f} dB")
+    if c.get("phase_margin_deg") is not None:
+        parts.append(f"PM {c['phase_margin_deg']:.1f}°")
+    return i, ", ".join(parts)
+
+
+def controller_response(data: RunData, f: np.ndarray) -> tuple[np.ndarray, str] | None:
+    """``C(e^{j 2 pi f Ts})`` [A/track] of the run's controller (design.json's state space) and
+    what it is: for a multirate hold the hold-weighted mean of its output rows, the single-rate
+    equivalent of :func:`hddbench.core.plots.plot_hold_function`.  None without a state space."""
+    from ...core.controller import Controller, HoldSchedule
+
+    ss = data.design.get("state_space")
+    if not isinstance(ss, dict) or "D" not in ss:
+        return None
+    segs = np.asarray(data.design.get("hold_schedule") or [1.0], float)
+    try:
+        ctrl = Controller(np.atleast_2d(np.asarray(ss.get("A") or np.zeros((0, 0)), float)),
+                          np.atleast_2d(np.asarray(ss.get("B") or np.zeros((0, 1)), float)),
+                          np.atleast_2d(np.asarray(ss.get("C") or np.zeros((len(segs), 0)),
+                                                   float)),
+                          np.atleast_2d(np.asarray(ss["D"], float)), data.analysis.sample_time,
+                          HoldSchedule(tuple(segs)))
+    except (ValueError, TypeError):
+        return None
+    rows = ctrl.frequency_response(f)
+    if rows.shape[0] != segs.size:
+        return None
+    note = ("single-rate: input -PES, output the current [A]" if segs.size == 1 else
+            f"hold-weighted mean of its {segs.size} hold segments: the single-rate equivalent")
+    return segs @ rows, note
 
 
 def undrawn_figures(data: RunData) -> list[tuple[str, str]]:
@@ -226,9 +291,12 @@ def figures(data: RunData, out: Path | None = None,
         draw("pes_time", f"PES with the RPE and the control input, {label}", plots.plot_pes_time,
              series["pes"], rpe, series["control"], hold_b, Ts, an.start, an.sectors, label)
         sources = {s: an.psd_sources[i] for i, s in enumerate(an.sources)}
-        draw("pes_psd", f"PES spectrum and each disturbance's contribution, {label}",
-             plots.plot_psd, an.psd_frequency_hz, an.psd_pes[nom], an.psd_nrpe[nom], sources,
-             label, nyq)
+        fp = an.psd_frequency_hz
+        cum = {"PES": cumulative_3sigma(fp, an.psd_pes[nom]),
+               "NRPE": cumulative_3sigma(fp, an.psd_nrpe[nom])}
+        draw("pes_psd", f"PES spectrum and each disturbance's contribution, with the cumulative "
+             f"3σ, {label}", plots.plot_psd, fp, an.psd_pes[nom], an.psd_nrpe[nom], sources,
+             label, nyq, cum)
         draw("histograms", f"NRPE and PES distributions with ±3σ, {label}",
              plots.plot_histograms, series["pes"][an.start:], nrpe, label,
              mcase.get("nrpe_3sigma"), mcase.get("pes_3sigma"))
@@ -237,8 +305,17 @@ def figures(data: RunData, out: Path | None = None,
     stable = [c.stable for c in an.cases]
     n_bad = stable.count(False)
     bad = f" ({n_bad}/{len(stable)} cases {UNSTABLE}, red dashed)" if n_bad else ""
-    draw("bode_open_loop", "open loop broken at the sampler, all cases" + bad, plots.plot_bode,
-         case.frequency_hz, L, labels, nom, case.margins.as_dict(), nyq, stable)
+    worst, worst_text = worst_margin_case(data)
+    named = f"; worst margin {labels[worst]} ({worst_text})" if worst is not None else ""
+    draw("bode_open_loop", "open loop broken at the sampler, all cases" + bad + named,
+         plots.plot_bode, case.frequency_hz, L, labels, nom, case.margins.as_dict(), nyq,
+         stable, worst, worst_text)
+    if want("controller_bode"):
+        response = controller_response(data, case.frequency_hz)
+        if response is not None:
+            draw("controller_bode", "the controller's frequency response",
+                 plots.plot_controller_bode, case.frequency_hz, response[0],
+                 str(data.design.get("name", "?")), response[1], nyq)
     draw("sensitivity", "S and T at the sampling instants (and the intersample gain of the "
          "nominal case)" + bad, plots.plot_sensitivity, case.frequency_hz, L, labels, nom,
          case.position, nyq, stable)
@@ -418,9 +495,11 @@ def _markdown(data: RunData, figs: list[tuple[str, str]]) -> str:
         "## Margins and bandwidth (Ohno & Hara, Table I layout)\n\n" + _table_one(data),
         "## Figures\n\n" + "\n\n".join(f"![{cap}]({name})\n\n*{cap}.*" for name, cap in figs)
         + _undrawn(data),
-        "## Per case\n\n" + _cases_table(data),
-        "## Definitions\n\n" + _DEFINITIONS,
     ]
+    if (data.folder / BUDGET_FILE).exists():
+        parts.append("## PES budget (predicted) and distance to the limit\n\n"
+                     + budget_markdown(read_json(data.folder / BUDGET_FILE)))
+    parts += ["## Per case\n\n" + _cases_table(data), "## Definitions\n\n" + _DEFINITIONS]
     return "\n\n".join(parts) + "\n"
 
 
@@ -470,7 +549,7 @@ def write_report(folder: Path, output: Any = None) -> Path:
 
 def _problem_of(folder: Path) -> str | None:
     """The benchmark problem of a run folder other than NSS (``metrics.json`` ``problem``)."""
-    metrics = read_json(folder / "metrics.json")
+    metrics = read_metrics(folder)
     problem = metrics.get("problem")
     return None if problem in (None, "nss") else str(problem)
 
@@ -482,11 +561,8 @@ def _problem_report(folder: Path, problem: str, run_info: dict[str, Any] | None)
     if problem != "ieej-ds":
         raise ResultsError(f"{folder}: no report for benchmark problem '{problem}'")
     run = run_info if run_info is not None else read_json(folder / "run.json")
-    try:
-        config = yaml.safe_load((folder / "config.yaml").read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ResultsError(f"{folder}/config.yaml: cannot read ({exc})") from None
-    return write_ieej_report(folder, run, config, read_json(folder / "metrics.json"))
+    config = read_config_yaml(folder)
+    return write_ieej_report(folder, run, config, read_metrics(folder))
 
 
 def _stage_copy(src: Path, dst: Path) -> None:
@@ -520,7 +596,9 @@ def rebuild_report(run_dir: Path) -> Path:
     """
     run_dir = Path(run_dir)
     read_run(run_dir)
-    if not any((run_dir / f).exists() for f in ("analysis.npz", "analysis.json")):
+    read_metrics(run_dir)  # a damaged record is named as such, before anything else is judged
+    read_record(run_dir / "design.json")
+    if not any(os.path.lexists(run_dir / f) for f in ("analysis.npz", "analysis.json")):
         raise ResultsError(
             f"{run_dir} was written without the loop analysis (simulate --no-report); re-run "
             "it without --no-report, or with --margins, to make a report"
@@ -529,7 +607,7 @@ def rebuild_report(run_dir: Path) -> Path:
     if _problem_of(run_dir) is None:  # errors name the user's folder, not the staged copy
         check_run_files(run_dir)
     else:
-        _check_arrays(run_dir)
+        check_stored_arrays(run_dir)
     # the staged copy keeps every stored file, so a complete run folder of this api_version
     # (read_run above) may be rebuilt even when it predates the output marker
     with atomic_directory(run_dir, force=True, require_marker=False) as tmp:
@@ -541,19 +619,28 @@ def rebuild_report(run_dir: Path) -> Path:
     return run_dir / "report.md"
 
 
-def _check_arrays(folder: Path) -> None:
-    """Refuse a corrupt, truncated or object-holding ``pes.npz``/``analysis.npz`` (naming it)."""
+#: Arrays the reports index in each stored file, and their dimensions (NSS and IEEJ alike).
+STORED_ARRAYS = {
+    "pes.npz": {"pes": 3, "labels": 1},
+    "analysis.npz": {"labels": 1, "frequency_hz": 1, "open_loop": 2, "position": 3, "grid": 1,
+                     "stable": 1, "spectral_radius": 1},
+}
+
+
+def check_stored_arrays(folder: Path) -> None:
+    """Refuse a corrupt, truncated, object-holding or reshaped ``pes.npz``/``analysis.npz``
+    (naming it and the array)."""
     from ...npz_files import check_stored_npz
 
-    for name in ("pes.npz", "analysis.npz"):
-        if (Path(folder) / name).exists():
-            check_stored_npz(Path(folder) / name)
+    for name, ndims in STORED_ARRAYS.items():
+        if os.path.lexists(Path(folder) / name):
+            check_stored_npz(Path(folder) / name, ndims)
 
 
 def check_run_files(folder: Path) -> RunData:
     """Read a run folder's stored files as the report does, refusing corrupt ones (naming them)."""
     folder = Path(folder)
-    _check_arrays(folder)
+    check_stored_arrays(folder)
     data = load_run_data(folder)
     if not isinstance(data.metrics, dict) or not isinstance(data.design, dict):
         raise ResultsError(f"{folder}: metrics.json or design.json is not a JSON object")
@@ -652,6 +739,7 @@ def compare_runs(run_dirs: list[Path], out_dir: Path, force: bool = False) -> Pa
         row += [nomc.get(m) for m in _COMPARE_NOMINAL]
         row += [s["worst"].get(m) for m in ("gain_margin_db", "phase_margin_deg")]
         rows.append(row)
+    check_not_an_input(Path(out_dir), [Path(d) for d in run_dirs])  # the inputs read first
     with atomic_directory(Path(out_dir), force, kind="compare") as tmp:
         # the delay margin in µs, as its header (and every report) says
         us = [i for i, h in enumerate(head) if h.startswith("delay_margin_s ")]
