@@ -881,10 +881,11 @@ def design_with_plants(
     -------
     (Controller, PlantSet)
     """
+    from . import problems
     from .problems.nss_tf.run import design_controller
 
     spec, plants = design_inputs(controller_config, plant)
-    return design_controller(spec, plants), plants
+    return design_controller(spec, plants, problems.plant_set), plants
 
 
 def design_inputs(

@@ -446,7 +446,7 @@ def design(
     spec, plants = api.design_inputs(config)
     out_dir = out or default_folder(spec.config.name, "design-", source=str(config), key="name")
     with reserve(out_dir, force):  # before designing: a second design to out_dir stops at once
-        ctrl = design_controller(spec, plants)
+        ctrl = design_controller(spec, plants, problems.plant_set)
         rec = api.save_design(ctrl, out_dir, plants, force=force)
     _print_design(rec)
     console.print(f"wrote {out_dir}/design.json and controller.mat")

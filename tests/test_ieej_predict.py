@@ -21,9 +21,9 @@ import yaml
 from scipy.linalg import solve_discrete_lyapunov
 from typer.testing import CliRunner
 
+from hddbench import problems
 from hddbench.api import predict_config
 from hddbench.cli import app
-from hddbench.config import experiment_from_dict
 from hddbench.core.window_statistics import WindowedRecursion, lyapunov_pair, window_covariance
 from hddbench.errors import ConfigError
 from hddbench.problems.ieej_ds.disturbances import IeejDisturbanceConfig, fan_filters, rv_filter
@@ -140,7 +140,7 @@ def _controllers() -> dict[str, object]:
 
 
 def _seeded(controller: object, seeds: int) -> object:
-    return experiment_from_dict({
+    return problems.get("ieej-ds").load_experiment({
         "name": "seeded",
         "plant": "ieej-ds",
         "disturbances": str(ROOT / "configs" / "disturbances" / "ieej-ds-seeded.yaml"),
@@ -195,5 +195,6 @@ def test_predict_command_on_an_ieej_experiment(tmp_path):
     bad.write_text(f"name: b\nplant: ieej-ds\ndisturbances: nss\ncontroller: "
                    f"{CONTROLLERS / 'ieej-ds-example.yaml'}\n")
     with pytest.raises(ConfigError):
-        predict_config(experiment_from_dict(yaml.safe_load(bad.read_text()), str(bad),
+        predict_config(problems.get("ieej-ds").load_experiment(
+            yaml.safe_load(bad.read_text()), str(bad),
                                                 tmp_path))

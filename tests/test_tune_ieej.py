@@ -18,9 +18,9 @@ import pytest
 from typer.testing import CliRunner
 
 from hddbench.cli import app
-from hddbench.config import load_experiment
 from hddbench.core.analysis import frequency_grid, loop_transfer, stability_margins
 from hddbench.errors import ConfigError
+from hddbench.problems import load_experiment
 from hddbench.problems.ieej_ds.predict import PREDICTOR
 from hddbench.problems.nss_tf.run import design_controller
 from hddbench.tasks.tune import SearchSpace, parse_constraint, parse_objective, parse_vary, tune

@@ -76,7 +76,7 @@ from ...errors import ConfigError
 from ..nss_tf.run import case_info, design_controller
 from .disturbances import IeejDisturbanceConfig, fan_filters, rro_values, rv_filter
 from .evaluation import IEEJ_FIGURES, Window, evaluation_window
-from .plants import FAST_STEPS, IEEJ_TIMING, TRACK_PITCH_M
+from .plants import FAST_STEPS, IEEJ_TIMING, TRACK_PITCH_M, load_ieej_plant_set
 from .run import ieej_loops
 
 __all__ = [
@@ -453,7 +453,7 @@ class IeejPredictor:
             raise ConfigError(f"unknown predictor option(s): {', '.join(sorted(unknown))}")
         model = self.model(cfg)
         if loops is None:
-            ctrl = controller or design_controller(cfg.controller, cfg.plants)
+            ctrl = controller or design_controller(cfg.controller, cfg.plants, load_ieej_plant_set)
             loops = self.loops(cfg, ctrl)
         t0 = time.perf_counter()
         cases = model(loops)

@@ -40,7 +40,8 @@ def catalogue() -> Any:
     from .disturbances import IeejDisturbanceConfig, resolve_files
 
     def from_file(raw: dict[str, Any], path: Path) -> Any:
-        return resolve_files(validate(IeejDisturbanceConfig, raw, str(path)), path.parent)
+        return resolve_files(validate(IeejDisturbanceConfig, raw, str(path)), path.parent,
+                             str(path))
 
     builtin = validate(IeejDisturbanceConfig, {"name": "ieej-ds"}, "disturbances")
     return Catalogue(_plant_sets(), {"ieej-ds": builtin}, {"ieej-ds": from_file})

@@ -380,6 +380,8 @@ def _write_budget(folder: Path, output: RunOutput) -> None:
     """``budget.json``: the predicted PES budget and the distance to the limit (for the report),
     when the predictor has a model of the experiment (generated NSS disturbances)."""
     cfg = output.config
+    if getattr(cfg, "problem", "nss-tf") != "nss-tf":  # the budget's sources are NSS-TF's own
+        return
     try:
         check_predictable(cfg, "the budget")
     except ConfigError:

@@ -220,13 +220,15 @@ class Evaluator:
         """Figures of the stable cases by metric, the largest spectral radius, cases, stable."""
         import warnings
 
+        from ... import problems
         from ...problems.nss_tf.run import design_controller
 
         cfg = self.cfg
         timing = cfg.plants.timing
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # designer warnings: the constraints judge
-            ctrl = design_controller(self.controller_spec(values), cfg.plants)
+            ctrl = design_controller(self.controller_spec(values), cfg.plants,
+                                     problems.plant_set)
         if self._loops is not None:
             loops = self._loops(cfg, ctrl)
         else:
