@@ -20,7 +20,7 @@ from .cells import UNSTABLE, cell
 from .cli_errors import PASS_THROUGH, OneLineErrorGroup, report_error
 from .errors import EXIT_REGRESSION
 from .limits import MAX_SEED, MAX_TUNE_BUDGET, MAX_TUNE_CANDIDATES
-from .tables import Column, DataTable, check_format, parse_cell, render
+from .tables import Column, DataTable, check_format, parse_cell, render, render_with_notes
 
 app = typer.Typer(
     cls=OneLineErrorGroup,
@@ -106,18 +106,7 @@ def print_metrics_table(
     """
     from .api import metrics_data
 
-    t = metrics_data(metrics, title, cols)
-    notes, t.notes = t.notes, ([] if fmt != "json" else t.notes)
-    lead = t.lead
-    if fmt == "csv":
-        t.lead = None
-    render([t], fmt, console)
-    if fmt == "csv" and lead:
-        err_console.print(lead, style="bold red", highlight=False, markup=False, soft_wrap=True)
-    if fmt != "json":
-        for note in notes:
-            err_console.print(note, style="bold red", highlight=False, markup=False,
-                              soft_wrap=True)
+    render_with_notes(metrics_data(metrics, title, cols), fmt, console, err_console)
 
 
 def _info(fmt: str) -> Console:

@@ -19,7 +19,9 @@ from typing import Any
 from .cells import cell
 from .errors import ConfigError
 
-__all__ = ["FORMATS", "Column", "DataTable", "render", "check_format", "parse_cell"]
+__all__ = [
+    "FORMATS", "Column", "DataTable", "render", "render_with_notes", "check_format", "parse_cell",
+]
 
 #: The values of ``--format``.
 FORMATS = ("table", "csv", "json", "md")
@@ -155,6 +157,24 @@ def render(tables: Sequence[DataTable], fmt: str, console: Any) -> None:
     else:
         text = "\n".join(t.markdown() for t in tables).rstrip("\n")
     console.print(text, highlight=False, markup=False, soft_wrap=True, emoji=False)
+
+
+def render_with_notes(table: DataTable, fmt: str, console: Any, err_console: Any,
+                      note_style: str = "bold red") -> None:
+    """:func:`render` one table, its lead and notes where the format wants them: ``json``
+    carries both in the document; otherwise the notes go to ``err_console`` (``note_style``),
+    and with ``csv`` (stdout the CSV alone) the lead too."""
+    notes, table.notes = table.notes, ([] if fmt != "json" else table.notes)
+    lead = table.lead
+    if fmt == "csv":
+        table.lead = None
+    render([table], fmt, console)
+    if fmt == "csv" and lead:
+        err_console.print(lead, style="bold red", highlight=False, markup=False, soft_wrap=True)
+    if fmt != "json":
+        for note in notes:
+            err_console.print(note, style=note_style, highlight=False, markup=False,
+                              soft_wrap=True)
 
 
 def parse_cell(text: str) -> Any:

@@ -9,7 +9,7 @@ from rich.table import Table
 
 from ...cells import UNSTABLE, unstable_headline
 from ...errors import ConfigError
-from ...tables import Column, DataTable, render
+from ...tables import Column, DataTable, render_with_notes
 from .evaluate import SEEK_METRICS
 
 __all__ = ["simulate_seek_command", "print_seek_table", "seek_table", "sweep_seek_command",
@@ -57,18 +57,7 @@ def print_seek_table(metrics: dict[str, Any], title: str, console: Any, err_cons
                      fmt: str = "table") -> None:
     """Worst over cases per seek input; the cases that never settle or are unstable (the
     notes on ``err_console`` but with ``--format json``, which carries them)."""
-    t = seek_table(metrics, title)
-    notes, t.notes = t.notes, ([] if fmt != "json" else t.notes)
-    lead = t.lead
-    if fmt == "csv":
-        t.lead = None
-    render([t], fmt, console)
-    if fmt == "csv" and lead:
-        err_console.print(lead, style="bold red", highlight=False, markup=False, soft_wrap=True)
-    if fmt != "json":
-        for note in notes:
-            err_console.print(note, style="yellow", highlight=False, markup=False,
-                              soft_wrap=True)
+    render_with_notes(seek_table(metrics, title), fmt, console, err_console, note_style="yellow")
 
 
 def simulate_seek_command(experiment: Path, *, out: Path | None, revolutions: int | None,
