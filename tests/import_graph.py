@@ -22,7 +22,7 @@ _MODULE_STRING = re.compile(r"^hddbench(\.[A-Za-z_][A-Za-z0-9_]*)+(:[A-Za-z_][A-
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("base", ("errors", "cells", "registry", "results", "output_folders", "npz_files",
               "user_files", "mat_files",
-              "limits", "version", "cli_errors", "tables", "user_cache")),
+              "limits", "version", "cli_errors", "tables", "user_cache", "run_html")),
     ("core", ("core",)),
     ("controllers", ("controllers",)),
     ("toolkit", ("config", "feedback", "outcome", "perturbation", "reporting", "problem")),
