@@ -27,6 +27,7 @@ from hddbench.cli import app
 from hddbench.core.window_statistics import WindowedRecursion, lyapunov_pair, window_covariance
 from hddbench.errors import ConfigError
 from hddbench.problems.ieej_ds.disturbances import IeejDisturbanceConfig, fan_filters, rv_filter
+from hddbench.problems.ieej_ds.plants import load_ieej_plant_set
 from hddbench.problems.ieej_ds.predict import (
     PREDICTOR,
     _lift,
@@ -156,7 +157,7 @@ def test_prediction_is_the_mean_over_seeded_simulations(name):
     sampled error within 1.5 % (benchmarks/ieej_predict_accuracy.py prints all 9 cases at 16
     seeds)."""
     cfg = _seeded(_controllers()[name], 8)
-    ctrl = design_controller(cfg.controller, cfg.plants)
+    ctrl = design_controller(cfg.controller, cfg.plants, load_ieej_plant_set)
     pred = PREDICTOR.model(cfg)(PREDICTOR.loops(cfg, ctrl))
     sim = run_experiment(cfg, controller=ctrl, analyse=False).metrics["cases"]
     for p, s in zip(pred, sim, strict=True):

@@ -16,13 +16,14 @@ problem package imports another.
 from __future__ import annotations
 
 import importlib
-import json
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError, ResultsError
 from ..registry import unknown_name_message
+from ..results import read_metrics
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..problem import Problem
@@ -184,12 +185,9 @@ def for_run(folder: Path) -> Problem:
         A ``problem`` no registered problem has.
     """
     path = Path(folder) / "metrics.json"
-    try:
-        metrics = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        metrics = {}
-    if not isinstance(metrics, dict):
-        metrics = {}
+    if not os.path.lexists(path):
+        return get("nss-tf")  # its report reader says what is missing
+    metrics = read_metrics(Path(folder))  # a damaged file: one line naming it
     name = metrics.get("problem")
     if name in PROBLEMS:
         return get(str(name))

@@ -71,7 +71,7 @@ def _describe(exp: Any) -> str:
 def _run(exp: Any, **options: Any) -> Any:
     from .run import run_ieej
 
-    names = ("controller", "progress", "analyse", "keep_control")
+    names = ("controller", "progress", "analyse", "keep_control", "max_memory")
     keep: dict[str, Any] = {k: options[k] for k in names if k in options}
     return run_ieej(exp, **keep)
 

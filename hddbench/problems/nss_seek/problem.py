@@ -50,10 +50,11 @@ def _configure(exp: Any, *, revolutions: int | None = None, seeds: int | None = 
     return exp.with_cases(cases) if cases else exp
 
 
-def _run(exp: Any, *, controller: Any = None, progress: Any = None, **_: Any) -> Any:
+def _run(exp: Any, *, controller: Any = None, progress: Any = None,
+         max_memory: int | str | None = None, **_: Any) -> Any:
     from .run import run_seek
 
-    return run_seek(exp, controller=controller, progress=progress)
+    return run_seek(exp, controller=controller, progress=progress, max_memory=max_memory)
 
 
 def _save(outcome: Any, folder: Path, force: bool = False, report: bool | None = None) -> Path:
